@@ -293,3 +293,33 @@ fn a_tightly_bent_spline_is_projected_correctly_near_and_far() {
         );
     }
 }
+
+/// Warm-started on a helix at a camera loop's pace (the helix preset's path, 40 um along it
+/// per frame, offsets ~0.2 mm, 20 um of noise), Halley's step polished on the quartic Frenet-
+/// Serret model lands within the tolerance at once: the returned frame is the path's own frame
+/// at the returned arc length (evaluated there, not carried over from a nearby iterate), and
+/// that arc length is stationary to the tolerance on a freshly evaluated frame.
+#[test]
+fn a_warm_started_helix_projection_converges_in_one_evaluated_frame() {
+    let helix = Helix::new(0.01, 0.015, 200.0, Vector3::zeros(), Vector3::z()).unwrap();
+    let tolerance = 1e-12 * helix.length();
+    let mut rng = Rng(11);
+    let mut previous = helix.project(&helix.position(5e-3).unwrap(), None).unwrap().frame;
+    let mut worst: f64 = 0.0;
+    for i in 0..2000 {
+        let s = 5e-3 + 4e-5 * i as f64;
+        let f = helix.frame(s).unwrap();
+        let p = f.position
+            + f.normal * (2e-4 * (s / 5e-3).sin())
+            + f.binormal * (1.5e-4 * (s / 7e-3).cos())
+            + rng.direction() * 2e-5;
+        let projection = helix.project_from(&p, &previous).unwrap();
+        let fresh = helix.frame(projection.arc_length).unwrap();
+        assert_eq!(projection.frame, fresh, "step {i}: the frame was not evaluated at s");
+        let offset = p - fresh.position;
+        let newton = offset.dot(&fresh.tangent) / (1.0 - fresh.curvature * offset.dot(&fresh.normal));
+        worst = worst.max(newton.abs());
+        previous = projection.frame;
+    }
+    assert!(worst <= tolerance, "largest Newton step at the result {worst:e} m");
+}

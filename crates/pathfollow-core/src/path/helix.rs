@@ -25,6 +25,11 @@ pub struct Helix {
     e2: Vector3,
     rise_per_radian: f64,
     length_per_radian: f64,
+    // Derived once (by the same expressions as before, so bit for bit the same values): every
+    // frame of every control step needs them.
+    curvature: f64,
+    torsion: f64,
+    length: f64,
 }
 
 impl Helix {
@@ -53,6 +58,8 @@ impl Helix {
         let e1 = math::orthogonal_unit(&axis);
         let e2 = axis.cross(&e1);
         let rise_per_radian = pitch / core::f64::consts::TAU;
+        let length_per_radian = math::hypot(radius, rise_per_radian);
+        let squared = length_per_radian * length_per_radian;
         let helix = Self {
             radius,
             pitch,
@@ -62,7 +69,10 @@ impl Helix {
             e1,
             e2,
             rise_per_radian,
-            length_per_radian: math::hypot(radius, rise_per_radian),
+            length_per_radian,
+            curvature: radius / squared,
+            torsion: rise_per_radian / squared,
+            length: core::f64::consts::TAU * turns * length_per_radian,
         };
         check_length(helix.length())?;
         Ok(helix)
@@ -90,17 +100,17 @@ impl Helix {
     }
     /// Curvature `R / (R^2 + h^2)` (1/m).
     pub fn curvature(&self) -> f64 {
-        self.radius / (self.length_per_radian * self.length_per_radian)
+        self.curvature
     }
     /// Torsion `h / (R^2 + h^2)` (1/m).
     pub fn torsion(&self) -> f64 {
-        self.rise_per_radian / (self.length_per_radian * self.length_per_radian)
+        self.torsion
     }
 }
 
 impl Path for Helix {
     fn length(&self) -> f64 {
-        core::f64::consts::TAU * self.turns * self.length_per_radian
+        self.length
     }
 
     fn frame(&self, arc_length: f64) -> Result<FrenetFrame, Error> {
@@ -118,8 +128,8 @@ impl Path for Helix {
             tangent,
             normal,
             binormal: tangent.cross(&normal),
-            curvature: self.curvature(),
-            torsion: self.torsion(),
+            curvature: self.curvature,
+            torsion: self.torsion,
             dcurvature_ds: 0.0,
             dtorsion_ds: 0.0,
         })

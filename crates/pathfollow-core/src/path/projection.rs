@@ -241,12 +241,23 @@ fn refine<P: Path>(
         // c': g''' = -c' d_y + c^2 (p - S).T - c tau d_z. Trusted only where it stays within
         // twice Newton's step.
         let c = frame.curvature;
-        let third = -frame.dcurvature_ds * offset.dot(&frame.normal) + c * c * along
-            - c * frame.torsion * offset.dot(&frame.binormal);
+        let (normal_offset, binormal_offset) =
+            (offset.dot(&frame.normal), offset.dot(&frame.binormal));
+        let third = -frame.dcurvature_ds * normal_offset + c * c * along
+            - c * frame.torsion * binormal_offset;
         let raw_step = if clearance > MIN_NEWTON_CLEARANCE {
             let denominator = 2.0 * clearance * clearance + along * third;
             if denominator > clearance * clearance {
-                2.0 * along * clearance / denominator
+                let halley = 2.0 * along * clearance / denominator;
+                polished(
+                    &frame,
+                    along,
+                    clearance,
+                    third,
+                    normal_offset,
+                    binormal_offset,
+                    halley,
+                )
             } else {
                 newton
             }
@@ -290,6 +301,50 @@ fn refine<P: Path>(
         s = next;
     }
     Ok(None)
+}
+
+/// Halley's step `h` refined by one Newton step on the quartic Taylor model of
+/// `f(h) = (p - S(s + h)) . T(s + h)` at the current frame, whose derivatives follow from the
+/// Frenet-Serret equations (`docs/equations.md`, section 5): with `o = p - S` and `d = o . N`,
+/// `f = o . T`, `f' = -(1 - c d)`, `f'' = -g'''` (`third`),
+/// `f''' = c^2 - 3 c c' o . T + (2 c' tau + c tau') o . B - c (c^2 + tau^2) d` and, for
+/// constant `c` and `tau`, `f'''' = c (c^2 + tau^2) (c o . T - tau o . B)`. The frame does not
+/// carry `c''` or `tau''`, which are taken as zero: exact on a helix, where the model is then
+/// good to `(c h)^5`.
+///
+/// From a warm start (`h` ~ the robot's motion between two frames, `c h` ~ 1e-3) Halley's error
+/// is ~`c^2 h^3`, above the tolerance; after this step it is ~`c^4 h^5`, below it on a helix, so
+/// the next frame evaluation meets Newton's bound at once: no transported frame, no further
+/// iteration. The refinement is kept only when it moves the step by less than half of itself
+/// (the model is then in its range); otherwise Halley's step stands. Either way the iteration
+/// checks convergence on an evaluated frame, as before.
+#[inline(always)]
+fn polished(
+    frame: &FrenetFrame,
+    along: f64,
+    clearance: f64,
+    third: f64,
+    normal_offset: f64,
+    binormal_offset: f64,
+    halley: f64,
+) -> f64 {
+    let (c, tau) = (frame.curvature, frame.torsion);
+    let (dc, dtau) = (frame.dcurvature_ds, frame.dtorsion_ds);
+    let bend = c * (c * c + tau * tau);
+    let f3 = c * c - 3.0 * c * dc * along + (2.0 * dc * tau + c * dtau) * binormal_offset
+        - bend * normal_offset;
+    let f4 = bend * (c * along - tau * binormal_offset);
+    let h = halley;
+    // P(h), P'(h) of f + f' h + f'' h^2/2 + f''' h^3/6 + f'''' h^4/24.
+    let value = along
+        + h * (-clearance + h * (-0.5 * third + h * (f3 * (1.0 / 6.0) + h * (f4 * (1.0 / 24.0)))));
+    let slope = -clearance + h * (-third + h * (0.5 * f3 + h * (f4 * (1.0 / 6.0))));
+    let correction = value / slope;
+    if slope < -0.5 * clearance && math::abs(correction) <= 0.5 * math::abs(h) {
+        h - correction
+    } else {
+        h
+    }
 }
 
 /// The frame at `arc_length = frame.arc_length + h` from the Frenet-Serret equations to second
