@@ -178,7 +178,7 @@ impl RotatingBasis {
 
     /// The basis carried to the unit axis `to` by the minimal rotation taking `self.axis` to `to`
     /// (about `axis x to`; for opposite axes, about `u`), re-orthonormalised against rounding.
-    #[inline]
+    #[inline(always)]
     pub fn carried_to(&self, to: &Vector3) -> Self {
         let u = minimal_rotation(&self.u, &self.axis, to);
         // Gram-Schmidt so that rounding never accumulates over thousands of steps.
@@ -263,7 +263,7 @@ pub fn zero_roll_angular_velocity(
 }
 
 /// [`zero_roll_angular_velocity`] from the rates, the wind axes and the body's `y_B`.
-#[inline]
+#[inline(always)]
 pub(crate) fn zero_roll_from_rates(
     frame: &FrenetFrame,
     wind: &Axes,
@@ -331,7 +331,7 @@ impl FieldCommand {
 
     /// [`FieldCommand::new`] for validated settings, a finite time, a positive period and a unit
     /// desired axis (the controller's step, which checked them already).
-    #[inline]
+    #[inline(always)]
     pub(crate) fn new_unchecked(
         settings: &FieldSettings,
         basis: RotatingBasis,

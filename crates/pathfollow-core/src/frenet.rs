@@ -170,7 +170,7 @@ pub(crate) type AngleTrig = (f64, f64, f64, f64);
 /// [`error_from_axis`] from the slip's `(sin alpha, cos alpha, sin beta, cos beta)`, also
 /// returning the sines and cosines of the angles, obtained by the angle-difference identities
 /// (no further trigonometric calls: this runs in every control step).
-#[inline]
+#[inline(always)]
 pub(crate) fn error_and_trig_from_axis(
     frame: &FrenetFrame,
     position: &Vector3,

@@ -407,7 +407,7 @@ pub fn steering_rates(
 }
 
 /// [`steering_rates`] on precomputed, already checked trigonometry.
-#[inline]
+#[inline(always)]
 pub(crate) fn steering_with(
     q: &ErrorState,
     t: &Trig,
@@ -481,7 +481,7 @@ pub fn error_rates(
 
 /// [`error_rates`] on precomputed, already checked trigonometry.
 #[allow(clippy::too_many_arguments)]
-#[inline]
+#[inline(always)]
 pub(crate) fn error_rates_with(
     q: &ErrorState,
     t: &Trig,
