@@ -114,6 +114,29 @@ pub fn rotate(v: &Vector3, axis: &Vector3, angle: f64) -> Vector3 {
     v * c + axis.cross(v) * s + axis * (axis.dot(v) * (1.0 - c))
 }
 
+/// Largest `|delta|` (rad) for [`sin_cos_offset`]: there its series, to `delta^9`, drop terms
+/// below `delta^11 / 11! < 1.3e-22`.
+pub const MAX_SIN_COS_OFFSET: f64 = 0.05;
+
+/// `(sin(a + delta), cos(a + delta))` from `(sin a, cos a)` by the angle-addition formulas, with
+/// `sin delta` and `versine 1 - cos delta` as series (`|delta| <= MAX_SIN_COS_OFFSET`): within
+/// an ulp and a half of `sin_cos(a + delta)` for an exact anchor, at a third of its cost. Written as
+/// the anchor's value plus a small correction, so the rounding is that of the final sum.
+#[inline]
+pub fn sin_cos_offset(delta: f64, (sin_a, cos_a): (f64, f64)) -> (f64, f64) {
+    let x = delta * delta;
+    let sine = delta
+        * (1.0 - x * (1.0 / 6.0 - x * (1.0 / 120.0 - x * (1.0 / 5_040.0 - x * (1.0 / 362_880.0)))));
+    let versine = x
+        * (1.0 / 2.0
+            - x * (1.0 / 24.0
+                - x * (1.0 / 720.0 - x * (1.0 / 40_320.0 - x * (1.0 / 3_628_800.0)))));
+    (
+        sin_a + (cos_a * sine - sin_a * versine),
+        cos_a - (sin_a * sine + cos_a * versine),
+    )
+}
+
 /// Below this squared angle (rad^2, an angle of 0.1 rad) [`rotate_by_vector`] uses the Taylor
 /// series of Rodrigues' coefficients: the first dropped terms are `theta^12 / 12!` relative,
 /// `< 3e-21` there, far below rounding.
@@ -219,6 +242,28 @@ mod tests {
             count += 1;
         }
         assert!(count > 20_000);
+    }
+
+    /// [`sin_cos_offset`] against `sin_cos` of the sum, for anchors over a turn (`|a| >= 0.1`,
+    /// so that `delta = b - a` is exact for `b = a + offset`) and offsets up to the limit:
+    /// within 3.4e-16, an ulp and a half of values near 1 (libm's own error in the anchor and
+    /// in the reference included).
+    #[test]
+    fn offset_sines_match_libm_to_an_ulp_and_a_half() {
+        let mut worst: f64 = 0.0;
+        for i in 0..400 {
+            let a = 0.1 + 3.1 * i as f64 / 399.0;
+            for a in [a, -a] {
+                let anchor = sin_cos(a);
+                for k in 0..=100 {
+                    let b = a + MAX_SIN_COS_OFFSET * (k as f64 / 50.0 - 1.0);
+                    let (s, c) = sin_cos_offset(b - a, anchor);
+                    let (s_ref, c_ref) = sin_cos(b);
+                    worst = worst.max((s - s_ref).abs()).max((c - c_ref).abs());
+                }
+            }
+        }
+        assert!(worst <= 3.4e-16, "largest difference {worst:e}");
     }
 
     /// The series form of [`rotate_by_vector`] against Rodrigues' formula with the angle's own

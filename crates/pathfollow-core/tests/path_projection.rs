@@ -304,7 +304,10 @@ fn a_warm_started_helix_projection_converges_in_one_evaluated_frame() {
     let helix = Helix::new(0.01, 0.015, 200.0, Vector3::zeros(), Vector3::z()).unwrap();
     let tolerance = 1e-12 * helix.length();
     let mut rng = Rng(11);
-    let mut previous = helix.project(&helix.position(5e-3).unwrap(), None).unwrap().frame;
+    let mut previous = helix
+        .project(&helix.position(5e-3).unwrap(), None)
+        .unwrap()
+        .frame;
     let mut worst: f64 = 0.0;
     for i in 0..2000 {
         let s = 5e-3 + 4e-5 * i as f64;
@@ -315,11 +318,18 @@ fn a_warm_started_helix_projection_converges_in_one_evaluated_frame() {
             + rng.direction() * 2e-5;
         let projection = helix.project_from(&p, &previous).unwrap();
         let fresh = helix.frame(projection.arc_length).unwrap();
-        assert_eq!(projection.frame, fresh, "step {i}: the frame was not evaluated at s");
+        assert_eq!(
+            projection.frame, fresh,
+            "step {i}: the frame was not evaluated at s"
+        );
         let offset = p - fresh.position;
-        let newton = offset.dot(&fresh.tangent) / (1.0 - fresh.curvature * offset.dot(&fresh.normal));
+        let newton =
+            offset.dot(&fresh.tangent) / (1.0 - fresh.curvature * offset.dot(&fresh.normal));
         worst = worst.max(newton.abs());
         previous = projection.frame;
     }
-    assert!(worst <= tolerance, "largest Newton step at the result {worst:e} m");
+    assert!(
+        worst <= tolerance,
+        "largest Newton step at the result {worst:e} m"
+    );
 }

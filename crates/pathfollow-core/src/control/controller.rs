@@ -11,7 +11,7 @@ use crate::{Error, Vector3};
 #[cfg(doc)]
 use super::SlipSource;
 use super::domain::domain;
-use super::estimators::{FadingMemory, Vector2, sines_and_cosines};
+use super::estimators::{FadingMemory, SlipAnchors, Vector2, sines_and_cosines};
 use super::observer::ObserverState;
 use super::{Pose, Settings, SpeedSource};
 
@@ -26,6 +26,9 @@ pub struct ControllerState {
     pub(super) slip: Slip,
     /// `(sin alpha, cos alpha, sin beta, cos beta)` of `slip`, kept with it.
     pub(super) slip_trig: chained::SlipTrig,
+    /// For `alpha` and `beta`: the last angle (rad) whose sine and cosine were computed by
+    /// `sin_cos`, with them (`SlipAnchors`).
+    pub(super) slip_anchors: SlipAnchors,
     pub(super) recovering: bool,
     /// Time (s) of the last estimator update (poses beyond the path ends are skipped).
     pub(super) estimate_time: Option<f64>,
@@ -51,6 +54,7 @@ impl ControllerState {
             },
             slip,
             slip_trig: sines_and_cosines(&slip),
+            slip_anchors: SlipAnchors::default(),
             recovering: false,
             estimate_time: None,
             tracker: None,
@@ -173,7 +177,7 @@ impl<P: Path> Controller<P> {
         // A feedforward often repeats the angles (constant on a helix): keep their sines.
         let same_angles = slip.alpha == self.state.slip.alpha && slip.beta == self.state.slip.beta;
         if !same_angles {
-            self.state.slip_trig = sines_and_cosines(&slip);
+            self.state.slip_trig = self.state.slip_anchors.trig(&slip);
         }
         self.state.slip = slip;
         Ok(())

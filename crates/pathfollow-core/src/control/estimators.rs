@@ -20,6 +20,9 @@ use super::{Controller, Pose, SlipSource, SpeedSource};
 pub(super) struct FadingMemory<T> {
     pub(super) value: T,
     pub(super) rate: T,
+    /// The last `(dt / T, theta)`: a camera's period repeats, and so does the `exp` (bit for
+    /// bit the value it would compute).
+    pub(super) decay: (f64, f64),
 }
 
 impl<T> FadingMemory<T>
@@ -27,7 +30,14 @@ where
     T: Copy + Add<Output = T> + Sub<Output = T> + Mul<f64, Output = T>,
 {
     fn update(&mut self, measurement: T, dt: f64, time_constant: f64) {
-        let theta = math::exp(-dt / time_constant);
+        let ratio = dt / time_constant;
+        let theta = if ratio == self.decay.0 {
+            self.decay.1
+        } else {
+            let theta = math::exp(-ratio);
+            self.decay = (ratio, theta);
+            theta
+        };
         let g = 1.0 - theta * theta;
         let h = (1.0 - theta) * (1.0 - theta);
         let predicted = self.value + self.rate * dt;
@@ -104,6 +114,7 @@ impl<P: Path> Controller<P> {
                     guess.dot(&frame.normal) + tau * coordinates.z * s_dot,
                     guess.dot(&frame.binormal) - tau * coordinates.y * s_dot,
                 ),
+                decay: (f64::NAN, 0.0),
             });
         }
         let Some(velocity) = velocity else {
@@ -123,6 +134,7 @@ impl<P: Path> Controller<P> {
             let filter = self.state.slip_filter.get_or_insert(FadingMemory {
                 value: Vector2::new(self.state.slip.alpha, self.state.slip.beta),
                 rate: Vector2::new(self.state.slip.alpha_dot, self.state.slip.beta_dot),
+                decay: (f64::NAN, 0.0),
             });
             match dt {
                 Some(dt) => filter.update(measured, dt, time_constant),
@@ -140,9 +152,52 @@ impl<P: Path> Controller<P> {
                     alpha_dot: if use_rates { rate.x } else { 0.0 },
                     beta_dot: if use_rates { rate.y } else { 0.0 },
                 };
-                self.state.slip_trig = sines_and_cosines(&self.state.slip);
+                self.state.slip_trig = self.state.slip_anchors.trig(&self.state.slip);
             }
         }
+    }
+}
+
+/// A feedforward or an estimator moves the slip angles a little at every step: their sines
+/// and cosines then follow from the last exactly computed ones by [`math::sin_cos_offset`]
+/// (about a third of the cost of `sin_cos`), and angles within `MAX_SIN_COS_OFFSET` of zero
+/// (the usual sideslip) from its series about zero, which is exact to an ulp relative. An angle
+/// farther than that from its anchor is computed by `sin_cos` and becomes the new anchor, so
+/// errors never accumulate.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct SlipAnchors {
+    /// `(angle, sin, cos)` for `alpha`, then `beta`; NaN angles before the first.
+    anchors: [(f64, f64, f64); 2],
+}
+
+impl Default for SlipAnchors {
+    fn default() -> Self {
+        Self {
+            anchors: [(f64::NAN, 0.0, 1.0); 2],
+        }
+    }
+}
+
+impl SlipAnchors {
+    /// `(sin alpha, cos alpha, sin beta, cos beta)` of `slip`.
+    pub(super) fn trig(&mut self, slip: &Slip) -> chained::SlipTrig {
+        let (sa, ca) = Self::near(&mut self.anchors[0], slip.alpha);
+        let (sb, cb) = Self::near(&mut self.anchors[1], slip.beta);
+        (sa, ca, sb, cb)
+    }
+
+    #[inline]
+    fn near(anchor: &mut (f64, f64, f64), angle: f64) -> (f64, f64) {
+        if math::abs(angle) <= math::MAX_SIN_COS_OFFSET {
+            return math::sin_cos_offset(angle, (0.0, 1.0));
+        }
+        let delta = angle - anchor.0;
+        if math::abs(delta) <= math::MAX_SIN_COS_OFFSET {
+            return math::sin_cos_offset(delta, (anchor.1, anchor.2));
+        }
+        let (sine, cosine) = math::sin_cos(angle);
+        *anchor = (angle, sine, cosine);
+        (sine, cosine)
     }
 }
 

@@ -195,7 +195,7 @@ impl<P: Path> Controller<P> {
             beta_dot: if feed_rates { rates.y } else { 0.0 },
         };
         if slip.alpha != self.state.slip.alpha || slip.beta != self.state.slip.beta {
-            self.state.slip_trig = sines_and_cosines(&slip);
+            self.state.slip_trig = self.state.slip_anchors.trig(&slip);
         }
         self.state.slip = slip;
     }
