@@ -21,7 +21,7 @@ pub(super) struct FadingMemory<T> {
     pub(super) value: T,
     pub(super) rate: T,
     /// The last `(dt / T, theta)`: a camera's period repeats, and so does the `exp` (bit for
-    /// bit the value it would compute).
+    /// bit the value it would compute). Starts at `(0, 1)`, itself exact.
     pub(super) decay: (f64, f64),
 }
 
@@ -114,7 +114,7 @@ impl<P: Path> Controller<P> {
                     guess.dot(&frame.normal) + tau * coordinates.z * s_dot,
                     guess.dot(&frame.binormal) - tau * coordinates.y * s_dot,
                 ),
-                decay: (f64::NAN, 0.0),
+                decay: (0.0, 1.0),
             });
         }
         let Some(velocity) = velocity else {
@@ -134,7 +134,7 @@ impl<P: Path> Controller<P> {
             let filter = self.state.slip_filter.get_or_insert(FadingMemory {
                 value: Vector2::new(self.state.slip.alpha, self.state.slip.beta),
                 rate: Vector2::new(self.state.slip.alpha_dot, self.state.slip.beta_dot),
-                decay: (f64::NAN, 0.0),
+                decay: (0.0, 1.0),
             });
             match dt {
                 Some(dt) => filter.update(measured, dt, time_constant),
@@ -166,14 +166,15 @@ impl<P: Path> Controller<P> {
 /// errors never accumulate.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(super) struct SlipAnchors {
-    /// `(angle, sin, cos)` for `alpha`, then `beta`; NaN angles before the first.
+    /// `(angle, sin, cos)` for `alpha`, then `beta`; zero (exactly) before the first (no NaN
+    /// sentinel: the controller's state compares equal to itself).
     anchors: [(f64, f64, f64); 2],
 }
 
 impl Default for SlipAnchors {
     fn default() -> Self {
         Self {
-            anchors: [(f64::NAN, 0.0, 1.0); 2],
+            anchors: [(0.0, 0.0, 1.0); 2],
         }
     }
 }
