@@ -213,7 +213,7 @@ impl RotatingBasis {
 /// `x` rotated by the minimal rotation that takes the unit vector `from` to the unit vector `to`:
 /// `R x = c x + k x x + k (k . x) / (1 + c)` with `k = from x to`, `c = from . to`. For (nearly)
 /// opposite vectors, a half turn about an axis perpendicular to `from`.
-#[inline]
+#[inline(always)]
 pub fn minimal_rotation(x: &Vector3, from: &Vector3, to: &Vector3) -> Vector3 {
     let k = from.cross(to);
     let c = from.dot(to);
@@ -423,7 +423,7 @@ impl FieldCommand {
     /// The in-plane basis and rotation axis at time `t` (s): constant in
     /// [`FieldMode::SteeringComponent`]; in [`FieldMode::SlewingAxis`] turned by
     /// `slew_angle * clamp((t - time) / period, 0, 1)` about `n x n*`.
-    #[inline]
+    #[inline(always)]
     pub fn basis_at(&self, t: f64) -> RotatingBasis {
         match self.mode {
             FieldMode::SteeringComponent => self.basis,
@@ -445,7 +445,7 @@ impl FieldCommand {
     }
 
     /// The rotating component `B_perp = B0 (cos(phase) u + sin(phase) v)` (T), Eq. (35).
-    #[inline]
+    #[inline(always)]
     pub fn rotating_component(&self, t: f64) -> Vector3 {
         let basis = self.basis_at(t);
         let (s, c) = math::sin_cos(self.phase(t));
@@ -515,7 +515,7 @@ impl FieldCommand {
         })
     }
 
-    #[inline]
+    #[inline(always)]
     fn parallel_from(&self, along: f64) -> Vector3 {
         let sign = if along > 0.0 {
             1.0
@@ -530,7 +530,7 @@ impl FieldCommand {
     /// The field `B(t)` (T, world frame) at time `t` (s). Meant for `t` in
     /// `[time, time + period]` and somewhat beyond; earlier times give the field about the
     /// starting axis.
-    #[inline]
+    #[inline(always)]
     pub fn sample(&self, t: f64) -> Vector3 {
         let perp = self.rotating_component(t);
         match self.mode {

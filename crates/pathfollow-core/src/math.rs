@@ -148,7 +148,7 @@ const SMALL_ROTATION_SQUARED: f64 = 1e-2;
 /// `v cos(theta) + (r x v) sin(theta)/theta + r (r . v) (1 - cos(theta))/theta^2`, so that a
 /// control step's small turn (`theta = |omega| T`, ~1e-3 rad) needs no root, division or
 /// trigonometric call: the three coefficients are even series in `theta` (to `theta^10`).
-#[inline]
+#[inline(always)]
 pub fn rotate_by_vector(v: &Vector3, rotation: &Vector3) -> Vector3 {
     let squared = rotation.dot(rotation);
     if squared < SMALL_ROTATION_SQUARED {

@@ -113,6 +113,7 @@ impl Path for Helix {
         self.length
     }
 
+    #[inline(always)]
     fn frame(&self, arc_length: f64) -> Result<FrenetFrame, Error> {
         let s = check_arc_length(arc_length, self.length())?;
         let l = self.length_per_radian;
