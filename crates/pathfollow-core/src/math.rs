@@ -14,20 +14,47 @@ pub fn sqrt(x: f64) -> f64 {
 pub fn cbrt(x: f64) -> f64 {
     libm::cbrt(x)
 }
-/// Sine (argument in rad).
+/// Sine (argument in rad), [`sin_cos`]'s.
 #[inline]
 pub fn sin(x: f64) -> f64 {
-    libm::sin(x)
+    sin_cos(x).0
 }
-/// Cosine (argument in rad).
+/// Cosine (argument in rad), [`sin_cos`]'s.
 #[inline]
 pub fn cos(x: f64) -> f64 {
-    libm::cos(x)
+    sin_cos(x).1
 }
-/// `(sin x, cos x)` in one call.
+
+/// Largest `|x|` (rad) that [`sin_cos`] reduces itself; beyond it (and for NaN or infinities)
+/// `libm::sincos` does.
+const TABLE_RANGE: f64 = 1e5;
+
+/// `(sin x, cos x)` (argument in rad), to within an ulp and a half.
+///
+/// `x = k pi/32 + delta` with `|delta| <= pi/64` (Cody-Waite reduction with a three-part
+/// `pi/32`, the first two parts of 32 bits so that `k` times them is exact for `|x| <= 1e5`);
+/// then the angle addition from the correctly rounded `sin`, `cos` of `k pi/32` (a table of 64)
+/// with [`sin_cos_offset`]'s series in `delta`. About a third of `libm::sincos`'s instructions
+/// (no multi-precision reduction, no quadrant logic); the control step calls it for the frame's
+/// phase on a helix, the field's phase and the slip angles. `|x| < 2^-27` gives `(x, 1)`, as
+/// libm does, so that `sin(-0) = -0`. Checked against `libm::sincos` in the tests below.
 #[inline]
 pub fn sin_cos(x: f64) -> (f64, f64) {
-    libm::sincos(x)
+    let magnitude = abs(x);
+    if !(magnitude <= TABLE_RANGE) {
+        return libm::sincos(x);
+    }
+    if magnitude < 7.450_580_596_923_828e-9 {
+        return (x, 1.0);
+    }
+    // Round to nearest by the 1.5 * 2^52 shift (exact for |x * 32/pi| < 2^51).
+    const SHIFT: f64 = 6_755_399_441_055_744.0;
+    let k = (x * sin_cos_table::INVERSE_STEP + SHIFT) - SHIFT;
+    let delta = ((x - k * sin_cos_table::STEP_HI) - k * sin_cos_table::STEP_MID)
+        - k * sin_cos_table::STEP_LO;
+    // `k` is an integer of magnitude below 2^21: the cast is exact.
+    let index = (k as i64 & 63) as usize;
+    sin_cos_offset(delta, sin_cos_table::TABLE[index])
 }
 /// Tangent (argument in rad).
 #[inline]
@@ -173,6 +200,86 @@ pub fn rotate_by_vector(v: &Vector3, rotation: &Vector3) -> Vector3 {
     rotate(v, &(rotation / angle), angle)
 }
 
+/// `pi/32` in three parts for [`sin_cos`]'s reduction, `32/pi`, and the correctly rounded
+/// `(sin, cos)` of `k pi/32` for `k = 0..64` (computed with mpmath at 300 bits).
+#[allow(
+    clippy::unreadable_literal,
+    clippy::excessive_precision,
+    clippy::approx_constant
+)]
+mod sin_cos_table {
+    pub(super) const STEP_HI: f64 = 0.09817477042088285;
+    pub(super) const STEP_MID: f64 = 3.798187816439979e-12;
+    pub(super) const STEP_LO: f64 = 1.2639164054974691e-22;
+    pub(super) const INVERSE_STEP: f64 = 10.185916357881302;
+    pub(super) const TABLE: [(f64, f64); 64] = [
+        (0.0, 1.0),
+        (0.0980171403295606, 0.9951847266721969),
+        (0.19509032201612828, 0.9807852804032304),
+        (0.2902846772544624, 0.9569403357322088),
+        (0.3826834323650898, 0.9238795325112867),
+        (0.47139673682599764, 0.881921264348355),
+        (0.5555702330196022, 0.8314696123025452),
+        (0.6343932841636455, 0.773010453362737),
+        (0.7071067811865476, 0.7071067811865476),
+        (0.773010453362737, 0.6343932841636455),
+        (0.8314696123025452, 0.5555702330196022),
+        (0.881921264348355, 0.47139673682599764),
+        (0.9238795325112867, 0.3826834323650898),
+        (0.9569403357322088, 0.2902846772544624),
+        (0.9807852804032304, 0.19509032201612828),
+        (0.9951847266721969, 0.0980171403295606),
+        (1.0, 2.4662128696421e-91),
+        (0.9951847266721969, -0.0980171403295606),
+        (0.9807852804032304, -0.19509032201612828),
+        (0.9569403357322088, -0.2902846772544624),
+        (0.9238795325112867, -0.3826834323650898),
+        (0.881921264348355, -0.47139673682599764),
+        (0.8314696123025452, -0.5555702330196022),
+        (0.773010453362737, -0.6343932841636455),
+        (0.7071067811865476, -0.7071067811865476),
+        (0.6343932841636455, -0.773010453362737),
+        (0.5555702330196022, -0.8314696123025452),
+        (0.47139673682599764, -0.881921264348355),
+        (0.3826834323650898, -0.9238795325112867),
+        (0.2902846772544624, -0.9569403357322088),
+        (0.19509032201612828, -0.9807852804032304),
+        (0.0980171403295606, -0.9951847266721969),
+        (4.9324257392842e-91, -1.0),
+        (-0.0980171403295606, -0.9951847266721969),
+        (-0.19509032201612828, -0.9807852804032304),
+        (-0.2902846772544624, -0.9569403357322088),
+        (-0.3826834323650898, -0.9238795325112867),
+        (-0.47139673682599764, -0.881921264348355),
+        (-0.5555702330196022, -0.8314696123025452),
+        (-0.6343932841636455, -0.773010453362737),
+        (-0.7071067811865476, -0.7071067811865476),
+        (-0.773010453362737, -0.6343932841636455),
+        (-0.8314696123025452, -0.5555702330196022),
+        (-0.881921264348355, -0.47139673682599764),
+        (-0.9238795325112867, -0.3826834323650898),
+        (-0.9569403357322088, -0.2902846772544624),
+        (-0.9807852804032304, -0.19509032201612828),
+        (-0.9951847266721969, -0.0980171403295606),
+        (-1.0, -1.7216825539521752e-90),
+        (-0.9951847266721969, 0.0980171403295606),
+        (-0.9807852804032304, 0.19509032201612828),
+        (-0.9569403357322088, 0.2902846772544624),
+        (-0.9238795325112867, 0.3826834323650898),
+        (-0.881921264348355, 0.47139673682599764),
+        (-0.8314696123025452, 0.5555702330196022),
+        (-0.773010453362737, 0.6343932841636455),
+        (-0.7071067811865476, 0.7071067811865476),
+        (-0.6343932841636455, 0.773010453362737),
+        (-0.5555702330196022, 0.8314696123025452),
+        (-0.47139673682599764, 0.881921264348355),
+        (-0.3826834323650898, 0.9238795325112867),
+        (-0.2902846772544624, 0.9569403357322088),
+        (-0.19509032201612828, 0.9807852804032304),
+        (-0.0980171403295606, 0.9951847266721969),
+    ];
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -244,6 +351,110 @@ mod tests {
         assert!(count > 20_000);
     }
 
+    /// [`sin_cos`] against `libm::sincos`: a dense sweep over [-10, 10] rad, pseudo-random
+    /// arguments up to the table's range, the points halfway between table nodes (where the
+    /// series is at its longest), the tiny, the huge and the special values. Within 3.4e-16
+    /// absolutely (an ulp and a half of 1: libm's own error, under an ulp, included) and within
+    /// two ulps relative near the zeros of the sine and cosine (multiples of pi/2).
+    #[test]
+    fn sin_cos_agrees_with_libm() {
+        let mut worst: f64 = 0.0;
+        let mut check = |x: f64| {
+            let (s, c) = sin_cos(x);
+            let (s_ref, c_ref) = libm::sincos(x);
+            worst = worst.max((s - s_ref).abs()).max((c - c_ref).abs());
+            assert!(s.abs() <= 1.0 && c.abs() <= 1.0, "{x}");
+        };
+        for k in 0..=200_000 {
+            check(-10.0 + 20.0 * k as f64 / 200_000.0);
+        }
+        let mut state: u64 = 0x9e37_79b9_7f4a_7c15;
+        for _ in 0..200_000 {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            let unit = (state >> 11) as f64 / (1u64 << 53) as f64;
+            check(TABLE_RANGE * (2.0 * unit - 1.0));
+            check(libm::pow(10.0, 10.0 * unit - 8.0));
+        }
+        for k in -2_000..2_000 {
+            let node = (k as f64 + 0.5) * core::f64::consts::PI / 32.0;
+            for x in [node, next_up(node), next_down(node)] {
+                check(x);
+            }
+        }
+        assert!(worst <= 3.4e-16, "largest difference {worst:e}");
+        // Relative accuracy at the zeros (x the nearest double to k pi/2).
+        for k in 1..2_000 {
+            let x = k as f64 * core::f64::consts::FRAC_PI_2;
+            let (s, c) = sin_cos(x);
+            let (s_ref, c_ref) = libm::sincos(x);
+            let (small, small_ref) = if k % 2 == 0 { (s, s_ref) } else { (c, c_ref) };
+            assert!(
+                (small - small_ref).abs() <= 4.5e-16 * small_ref.abs(),
+                "k = {k}: {small:e} vs {small_ref:e}"
+            );
+        }
+        for x in [
+            0.0,
+            -0.0,
+            1e-300,
+            -3e-9,
+            7.45e-9,
+            1.000_000_1e5,
+            -2e5,
+            1e300,
+        ] {
+            let (s, c) = sin_cos(x);
+            let (s_ref, c_ref) = libm::sincos(x);
+            assert!(
+                (s - s_ref).abs() <= 2.3e-16 && (c - c_ref).abs() <= 2.3e-16,
+                "{x}"
+            );
+            assert_eq!(
+                s.is_sign_negative(),
+                s_ref.is_sign_negative(),
+                "sign of sin({x})"
+            );
+        }
+        for x in [f64::NAN, f64::INFINITY, -f64::INFINITY] {
+            assert!(sin_cos(x).0.is_nan() && sin_cos(x).1.is_nan());
+        }
+    }
+
+    /// The table is what it says: `sin`, `cos` of `k pi/32`, against libm's at the argument
+    /// rounded to a double plus the first-order correction for the rounding (computed from the
+    /// three-part step, exact to ~1e-30): within 2.3e-16. The parts add up to `pi/32`.
+    #[test]
+    fn the_sin_cos_table_is_right() {
+        use sin_cos_table::{STEP_HI, STEP_LO, STEP_MID, TABLE};
+        for (k, &(s, c)) in TABLE.iter().enumerate() {
+            let k = k as f64;
+            let rounded = k * core::f64::consts::PI / 32.0;
+            let residual = ((k * STEP_HI - rounded) + k * STEP_MID) + k * STEP_LO;
+            let (s_ref, c_ref) = libm::sincos(rounded);
+            let (s_ref, c_ref) = (s_ref + c_ref * residual, c_ref - s_ref * residual);
+            assert!(
+                (s - s_ref).abs() <= 2.3e-16 && (c - c_ref).abs() <= 2.3e-16,
+                "k = {k}"
+            );
+        }
+        assert_eq!(STEP_HI + STEP_MID, core::f64::consts::PI / 32.0);
+        assert!(STEP_LO.abs() < 1e-21);
+        assert_eq!(STEP_HI.to_bits() & 0x1f_ffff, 0, "32 significant bits");
+    }
+
+    fn next_up(x: f64) -> f64 {
+        if x >= 0.0 {
+            f64::from_bits(x.to_bits() + 1)
+        } else {
+            f64::from_bits(x.to_bits() - 1)
+        }
+    }
+    fn next_down(x: f64) -> f64 {
+        -next_up(-x)
+    }
+
     /// [`sin_cos_offset`] against `sin_cos` of the sum, for anchors over a turn (`|a| >= 0.1`,
     /// so that `delta = b - a` is exact for `b = a + offset`) and offsets up to the limit:
     /// within 3.4e-16, an ulp and a half of values near 1 (libm's own error in the anchor and
@@ -254,11 +465,11 @@ mod tests {
         for i in 0..400 {
             let a = 0.1 + 3.1 * i as f64 / 399.0;
             for a in [a, -a] {
-                let anchor = sin_cos(a);
+                let anchor = libm::sincos(a);
                 for k in 0..=100 {
                     let b = a + MAX_SIN_COS_OFFSET * (k as f64 / 50.0 - 1.0);
                     let (s, c) = sin_cos_offset(b - a, anchor);
-                    let (s_ref, c_ref) = sin_cos(b);
+                    let (s_ref, c_ref) = libm::sincos(b);
                     worst = worst.max((s - s_ref).abs()).max((c - c_ref).abs());
                 }
             }
@@ -266,8 +477,8 @@ mod tests {
         assert!(worst <= 3.4e-16, "largest difference {worst:e}");
     }
 
-    /// The series form of [`rotate_by_vector`] against Rodrigues' formula with the angle's own
-    /// sine and cosine (the form used above 0.1 rad), over angles from 1e-9 rad to the switch
+    /// The series form of [`rotate_by_vector`] against Rodrigues' formula with the angle's
+    /// sine and cosine from libm, over angles from 1e-9 rad to the switch
     /// and on both sides of it: within 2.5e-16 per component of a unit vector (about one ulp
     /// of the terms), unit length kept to 3e-16.
     #[test]
@@ -292,7 +503,9 @@ mod tests {
                     } else {
                         0.099 + 0.002 * (k - 300) as f64 / 100.0
                     };
-                    let reference = rotate(v, axis, angle);
+                    let (sine, cosine) = libm::sincos(angle);
+                    let reference =
+                        v * cosine + axis.cross(v) * sine + axis * (axis.dot(v) * (1.0 - cosine));
                     let ours = rotate_by_vector(v, &(axis * angle));
                     worst = worst.max((ours - reference).amax());
                     assert!((norm(&ours) - 1.0).abs() <= 3e-16, "norm at {angle:e}");

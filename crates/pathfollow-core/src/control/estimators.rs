@@ -160,10 +160,10 @@ impl<P: Path> Controller<P> {
 
 /// A feedforward or an estimator moves the slip angles a little at every step: their sines
 /// and cosines then follow from the last exactly computed ones by [`math::sin_cos_offset`]
-/// (about a third of the cost of `sin_cos`), and angles within `MAX_SIN_COS_OFFSET` of zero
-/// (the usual sideslip) from its series about zero, which is exact to an ulp relative. An angle
-/// farther than that from its anchor is computed by `sin_cos` and becomes the new anchor, so
-/// errors never accumulate.
+/// (`sin_cos` without its reduction and table lookup), and angles within `MAX_SIN_COS_OFFSET`
+/// of zero (the usual sideslip) from its series about zero, which is exact to an ulp relative.
+/// An angle farther than that from its anchor is computed by `sin_cos` and becomes the new
+/// anchor, so errors never accumulate.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(super) struct SlipAnchors {
     /// `(angle, sin, cos)` for `alpha`, then `beta`; zero (exactly) before the first (no NaN
