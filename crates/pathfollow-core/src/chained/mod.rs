@@ -240,7 +240,7 @@ pub(crate) fn trig(q: &ErrorState, curvature: f64) -> Result<Trig, Error> {
 pub(crate) fn trig_from(
     q: &ErrorState,
     curvature: f64,
-    (sde, cde, sie, cie): (f64, f64, f64, f64),
+    angles: (f64, f64, f64, f64),
 ) -> Result<Trig, Error> {
     check_finite!(
         ("s", q.s),
@@ -250,6 +250,19 @@ pub(crate) fn trig_from(
         ("theta_ie", q.theta_ie),
         ("curvature", curvature),
     )?;
+    trig_from_finite(q, curvature, angles)
+}
+
+/// [`trig_from`] for a state and curvature known to be finite: the control step's, whose
+/// offsets are dot products of unit vectors with differences of a projected point and a path
+/// point (both within `1e150` m), whose angles come from `atan`, and whose curvature is the
+/// path's.
+#[inline]
+pub(crate) fn trig_from_finite(
+    q: &ErrorState,
+    curvature: f64,
+    (sde, cde, sie, cie): (f64, f64, f64, f64),
+) -> Result<Trig, Error> {
     let e = finite_result("clearance 1 - c d_y", 1.0 - curvature * q.d_y)?;
     inside(DomainLimit::Clearance, e)?;
     half_turn_angle(DomainLimit::DirectionAngle, "theta_de", q.theta_de, cde)?;

@@ -5,7 +5,7 @@ use crate::chained::{self, Steering};
 use crate::error::all_finite;
 use crate::field::{self, AxisUpdate, FieldCommand, RotatingBasis};
 use crate::frenet::{self, ErrorState};
-use crate::path::{FrenetFrame, Location, Path};
+use crate::path::{FrenetFrame, Location, Path, Projection};
 use crate::{Error, Vector3, math};
 
 use super::domain::domain;
@@ -38,7 +38,9 @@ impl<P: Path> Controller<P> {
     /// Errors: [`Error::NonFinite`] / [`Error::OutOfRange`] for a bad pose (NaN, zero axis, a
     /// time not after the previous pose's), [`Error::BeyondPathEnd`], and without recovery
     /// [`Error::OutsideDomain`]. A bad pose leaves the state unchanged; a valid pose outside the
-    /// domain still updates the warm start, the time and the estimators.
+    /// domain still updates the warm start, the time and the estimators. A command that is not
+    /// finite ([`Error::NonFinite`], inputs beyond the representable range) is not kept: the
+    /// next step starts a fresh field basis.
     pub fn step(&mut self, pose: &Pose) -> Result<StepOutput, Error> {
         let pose = pose.validated()?;
         let dt = match self.state.time {
@@ -108,29 +110,20 @@ impl<P: Path> Controller<P> {
             _ => 0.0,
         };
         let st = self.state.slip_trig;
-        let checked = frenet::error_and_trig_from_axis(frame, &pose.position, &pose.axis, st)
-            .and_then(|(q, angles)| {
-                let t = chained::trig_from(&q, frame.curvature, angles)?;
-                self.check_margins(&domain(&t, st, &pose.axis, frame), speed, extra)?;
-                Ok((q, t))
-            });
-        let (q, t) = match (checked, self.settings.recovery) {
-            (Ok(ok), _) => ok,
-            (Err(Error::OutsideDomain { limit, .. }), Some(recovery)) => {
-                let q = frenet::error_and_trig_from_axis(frame, &pose.position, &pose.axis, st)
-                    .ok()
-                    .map(|(q, _)| q);
-                return self.recover(
-                    &pose,
-                    &projection,
-                    q,
-                    RecoveryCause::Domain(limit),
-                    recovery,
-                    period,
-                );
-            }
-            (Err(e), _) => return Err(e),
+        // Each failure leaves by the cold path (recovery, or the error): no `Result` of the
+        // 96-byte state and trigonometry is built and moved on the way.
+        let (q, angles) =
+            match frenet::error_and_trig_from_axis(frame, &pose.position, &pose.axis, st) {
+                Ok(ok) => ok,
+                Err(e) => return self.outside(e, &pose, &projection, period),
+            };
+        let t = match chained::trig_from_finite(&q, frame.curvature, angles) {
+            Ok(t) => t,
+            Err(e) => return self.outside(e, &pose, &projection, period),
         };
+        if let Err(e) = self.check_margins(&domain(&t, st, &pose.axis, frame), speed, extra) {
+            return self.outside(e, &pose, &projection, period);
+        }
 
         let law = chained::steering_with(&q, &t, &self.gains, &frame.geometry(), speed, &slip, st)?;
         // Compared squared: the root is needed only to scale the rates down.
@@ -190,6 +183,40 @@ impl<P: Path> Controller<P> {
         )
     }
 
+    /// A valid pose outside the domain (no wind frame fits, or a margin is crossed): the
+    /// recovery law when configured (`Error::OutsideDomain` only), else the error.
+    #[cold]
+    #[inline(never)]
+    fn outside(
+        &mut self,
+        error: Error,
+        pose: &Pose,
+        projection: &Projection,
+        period: f64,
+    ) -> Result<StepOutput, Error> {
+        match (error, self.settings.recovery) {
+            (Error::OutsideDomain { limit, .. }, Some(recovery)) => {
+                let q = frenet::error_and_trig_from_axis(
+                    &projection.frame,
+                    &pose.position,
+                    &pose.axis,
+                    self.state.slip_trig,
+                )
+                .ok()
+                .map(|(q, _)| q);
+                self.recover(
+                    pose,
+                    projection,
+                    q,
+                    RecoveryCause::Domain(limit),
+                    recovery,
+                    period,
+                )
+            }
+            (e, _) => Err(e),
+        }
+    }
+
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     pub(super) fn finish(
@@ -209,13 +236,16 @@ impl<P: Path> Controller<P> {
             Some(previous) => previous.basis_at(pose.time).carried_to(&n),
             None => RotatingBasis::new(&n)?,
         };
-        let field = FieldCommand::new_unchecked(
+        // Built in its place in the state (the command is 184 bytes: one copy, into the
+        // output, instead of two); a command that is not finite is not kept, and the next
+        // step starts a fresh basis.
+        let field = self.state.last_command.insert(FieldCommand::new_unchecked(
             &self.settings.field,
             basis,
             &desired_axis,
             pose.time,
             period,
-        );
+        ));
         let field_vector = field.sample(pose.time);
         let outputs = [
             omega_y,
@@ -231,15 +261,12 @@ impl<P: Path> Controller<P> {
             angular_velocity.z,
         ];
         if !all_finite(&outputs) {
+            self.state.last_command = None;
             return Err(Error::NonFinite {
                 name: "controller command (input out of the representable range)",
             });
         }
-        // In place, as the closest frame: the command is 176 bytes.
-        match &mut self.state.last_command {
-            Some(last) => *last = field,
-            None => self.state.last_command = Some(field),
-        }
+        let field = *field;
         Ok(StepOutput {
             time: pose.time,
             error,
