@@ -91,8 +91,16 @@ pub fn points(value: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<Vector3>> {
             ));
         }
         let array = array.cast::<PyArray2<f64>>()?.readonly();
-        let view = array.as_array();
-        return Ok(view
+        // A C-contiguous array (the common case) is read as one flat slice: one pass, no view
+        // per row; any other layout (Fortran order, a strided view) is read row by row.
+        if let Ok(flat) = array.as_slice() {
+            return Ok(flat
+                .chunks_exact(3)
+                .map(|row| Vector3::new(row[0], row[1], row[2]))
+                .collect());
+        }
+        return Ok(array
+            .as_array()
             .rows()
             .into_iter()
             .map(|row| Vector3::new(row[0], row[1], row[2]))
@@ -120,6 +128,9 @@ pub fn floats(value: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> {
             ));
         }
         let array = array.cast::<PyArray1<f64>>()?.readonly();
+        if let Ok(flat) = array.as_slice() {
+            return Ok(flat.to_vec());
+        }
         return Ok(array.as_array().to_vec());
     }
     if value.extract::<f64>().is_ok() {
