@@ -93,7 +93,10 @@ pub fn points(value: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<Vector3>> {
         let array = array.cast::<PyArray2<f64>>()?.readonly();
         // A C-contiguous array (the common case) is read as one flat slice: one pass, no view
         // per row; any other layout (Fortran order, a strided view) is read row by row.
-        if let Ok(flat) = array.as_slice() {
+        // (`as_slice` alone also accepts a Fortran-ordered array, whose slice is by columns.)
+        if array.is_c_contiguous()
+            && let Ok(flat) = array.as_slice()
+        {
             return Ok(flat
                 .chunks_exact(3)
                 .map(|row| Vector3::new(row[0], row[1], row[2]))
