@@ -190,7 +190,11 @@ impl PyFieldBatch {
             let view = self.floats.bind(py).get_item(slice)?;
             Ok(match width {
                 1 => view.unbind(),
-                _ => view.call_method1("reshape", (self.len, width))?.unbind(),
+                _ => view
+                    .cast_into::<PyArray1<f64>>()?
+                    .reshape([self.len, width])?
+                    .into_any()
+                    .unbind(),
             })
         })?;
         Ok(column.clone_ref(py))
