@@ -201,12 +201,17 @@ impl PyFieldBatch {
     }
 
     fn status_names<'py>(&self, py: Python<'py>) -> PyResult<&Bound<'py, PyAny>> {
+        /// `STATUS_NAMES` as a numpy array of str, made once per process.
+        static NAMES: PyOnceLock<Py<PyAny>> = PyOnceLock::new();
         let names = self.status.get_or_try_init(py, || -> PyResult<_> {
+            let names = NAMES.get_or_try_init(py, || -> PyResult<_> {
+                let names = py
+                    .import("numpy")?
+                    .call_method1("array", (STATUS_NAMES.to_vec(), "U"))?;
+                Ok(names.unbind())
+            })?;
             // The names by numpy's indexing of the codes: no Python string per row.
-            let names = py
-                .import("numpy")?
-                .call_method1("array", (STATUS_NAMES.to_vec(), "U"))?;
-            let status = names.get_item(self.status_code.bind(py))?;
+            let status = names.bind(py).get_item(self.status_code.bind(py))?;
             status.getattr("flags")?.setattr("writeable", false)?;
             Ok(status.unbind())
         })?;
