@@ -16,12 +16,15 @@ the difference of the totals of two runs is the work of the extra poses:
 Instructions per pose: (total(N=20000) - total(N=10000)) / 10000 for ``batch`` and ``step``,
 (total(R=200) - total(R=100)) / (100 * 100) for the others. ``OPENBLAS_NUM_THREADS=1``: numpy's
 OpenBLAS threads otherwise spin while the program runs and add a varying ~1,000 instructions
-per pose to the totals; ``PYTHONHASHSEED=0`` keeps the interpreter's work the same run to run.
+per pose to the totals; ``PYTHONHASHSEED=0`` and the garbage collector off (after the poses are
+built) keep the interpreter's work the same run to run. The inclusive count of
+``__pymethod_step_many__`` (``callgrind_annotate --inclusive=yes``) gives the call alone.
 """
 
 from __future__ import annotations
 
 import argparse
+import gc
 
 from harness import bench
 
@@ -34,6 +37,7 @@ def main() -> None:
     p.add_argument("count", type=int, help="poses (batch, step) or calls (small, small_all, loop100)")
     args = p.parse_args()
     b = bench(20000)
+    gc.disable()  # a collection (it walks the 20000 poses) would fall in one run and not the other
     core, n = b.core, args.count
     if args.mode == "batch":
         core.step_many(b.positions[:100], b.axes[:100], b.times[:100])
