@@ -15,8 +15,11 @@ state reset before each). Figures, in ns per pose:
 
 ``--only NAME`` runs one of them once over ``--frames`` poses (after one warm-up pass over 100
 poses, so that numba has compiled or loaded its cache), for instruction counts: run it under
-``valgrind --tool=callgrind`` for two frame counts; the difference of the totals divided by the
-difference of the counts is the instructions per pose (``benches/README.md``).
+``valgrind --tool=callgrind`` for two frame counts, once beforehand so that numba's cache is
+written (a compiling run costs ~6 G instructions more), with ``OPENBLAS_NUM_THREADS=1
+PYTHONHASHSEED=0``; the difference of the totals divided by the difference of the counts is the
+instructions per pose (``benches/README.md``). The poses built are the same 20,000 (or
+``--frames``, if more) in both runs.
 """
 
 from __future__ import annotations
@@ -36,7 +39,9 @@ def main() -> None:
     p = parser(__doc__)
     p.add_argument("--only", choices=list(RUNS), help="run only this, once, for instruction counts")
     args = p.parse_args()
-    b = bench(max(args.frames, 100))
+    # The same 20,000 poses (at least) whatever --frames is: building them is Python work that
+    # would otherwise differ between the two runs of an instruction count.
+    b = bench(max(args.frames, 20000))
     raw, poses, core = b.raw, b.poses, b.core
     positions, axes, times = b.positions, b.axes, b.times
     jitted = NumbaController(b.baseline)

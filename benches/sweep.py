@@ -1,5 +1,6 @@
 """Sweep throughput of `pathfollow.sweep`: runs per second of N seeded helix presets (the whole
-preset, 116 s simulated each) on each executor, best of R rounds:
+preset each; the real-time factor uses the runs' mean simulated time) on each executor, best of R
+rounds:
 
 - in process (`executor=None`), rayon on 1 thread and on every core;
 - a process pool of 1 and of 2 workers (spawn; one rayon thread per task);
@@ -88,7 +89,7 @@ def main() -> None:
     load = ", ".join(f"{x:.1f}" for x in os.getloadavg())
     print(f"python {platform.python_version()}, pathfollow {pf.__version__}, {cores} cores,"
           f" load average {load}")
-    print(f"{n} helix presets (seeds 0..{n - 1}, 116 s simulated each), best of {rounds}")
+    print(f"{n} helix presets (seeds 0..{n - 1}, the whole preset each), best of {rounds}")
     reference = None
     cases: list[tuple[str, Callable[[], Any], int | None, int]] = [
         ("in process, 1 thread", lambda: nullcontext(), 1, n),
