@@ -141,8 +141,29 @@ pub fn rotate(v: &Vector3, axis: &Vector3, angle: f64) -> Vector3 {
     v * c + axis.cross(v) * s + axis * (axis.dot(v) * (1.0 - c))
 }
 
-/// Largest `|delta|` (rad) for [`sin_cos_offset`]: there its series, to `delta^9`, drop terms
-/// below `delta^11 / 11! < 1.3e-22`.
+/// `sin(theta) / theta` as its Taylor series in `x = theta^2`, to `theta^10` (Horner, the
+/// reciprocal factorials as constants: no division), for `x <= 0.01`, where the first dropped
+/// term, `theta^12 / 13!`, is below `2e-22`.
+#[inline(always)]
+fn sinc_series(x: f64) -> f64 {
+    1.0 - x
+        * (1.0 / 6.0
+            - x * (1.0 / 120.0
+                - x * (1.0 / 5_040.0 - x * (1.0 / 362_880.0 - x * (1.0 / 39_916_800.0)))))
+}
+
+/// `(1 - cos(theta)) / theta^2` as its Taylor series in `x = theta^2`, to `theta^10`, for
+/// `x <= 0.01` (first dropped term `theta^12 / 14!`, below `2e-23`).
+#[inline(always)]
+fn versine_series(x: f64) -> f64 {
+    1.0 / 2.0
+        - x * (1.0 / 24.0
+            - x * (1.0 / 720.0
+                - x * (1.0 / 40_320.0 - x * (1.0 / 3_628_800.0 - x * (1.0 / 479_001_600.0)))))
+}
+
+/// Largest `|delta|` (rad) for [`sin_cos_offset`] (`delta^2 <= 0.0025`, inside the range of
+/// its series, [`sinc_series`] and [`versine_series`]).
 pub const MAX_SIN_COS_OFFSET: f64 = 0.05;
 
 /// `(sin(a + delta), cos(a + delta))` from `(sin a, cos a)` by the angle-addition formulas, with
@@ -152,12 +173,8 @@ pub const MAX_SIN_COS_OFFSET: f64 = 0.05;
 #[inline]
 pub fn sin_cos_offset(delta: f64, (sin_a, cos_a): (f64, f64)) -> (f64, f64) {
     let x = delta * delta;
-    let sine = delta
-        * (1.0 - x * (1.0 / 6.0 - x * (1.0 / 120.0 - x * (1.0 / 5_040.0 - x * (1.0 / 362_880.0)))));
-    let versine = x
-        * (1.0 / 2.0
-            - x * (1.0 / 24.0
-                - x * (1.0 / 720.0 - x * (1.0 / 40_320.0 - x * (1.0 / 3_628_800.0)))));
+    let sine = delta * sinc_series(x);
+    let versine = x * versine_series(x);
     (
         sin_a + (cos_a * sine - sin_a * versine),
         cos_a - (sin_a * sine + cos_a * versine),
@@ -165,8 +182,8 @@ pub fn sin_cos_offset(delta: f64, (sin_a, cos_a): (f64, f64)) -> (f64, f64) {
 }
 
 /// Below this squared angle (rad^2, an angle of 0.1 rad) [`rotate_by_vector`] uses the Taylor
-/// series of Rodrigues' coefficients: the first dropped terms are `theta^12 / 12!` relative,
-/// `< 3e-21` there, far below rounding.
+/// series of Rodrigues' coefficients ([`sinc_series`], [`versine_series`]), whose dropped terms
+/// are far below rounding there.
 const SMALL_ROTATION_SQUARED: f64 = 1e-2;
 
 /// Rotate `v` by the rotation vector `rotation` (axis times angle, rad).
@@ -179,20 +196,8 @@ const SMALL_ROTATION_SQUARED: f64 = 1e-2;
 pub fn rotate_by_vector(v: &Vector3, rotation: &Vector3) -> Vector3 {
     let squared = rotation.dot(rotation);
     if squared < SMALL_ROTATION_SQUARED {
-        // Horner in theta^2 with the reciprocal factorials as constants (no division).
-        let x = squared;
-        let cos = 1.0
-            - x * (1.0 / 2.0
-                - x * (1.0 / 24.0
-                    - x * (1.0 / 720.0 - x * (1.0 / 40_320.0 - x * (1.0 / 3_628_800.0)))));
-        let sinc = 1.0
-            - x * (1.0 / 6.0
-                - x * (1.0 / 120.0
-                    - x * (1.0 / 5_040.0 - x * (1.0 / 362_880.0 - x * (1.0 / 39_916_800.0)))));
-        let versine = 1.0 / 2.0
-            - x * (1.0 / 24.0
-                - x * (1.0 / 720.0
-                    - x * (1.0 / 40_320.0 - x * (1.0 / 3_628_800.0 - x * (1.0 / 479_001_600.0)))));
+        let (sinc, versine) = (sinc_series(squared), versine_series(squared));
+        let cos = 1.0 - squared * versine;
         return v * cos + rotation.cross(v) * sinc + rotation * (rotation.dot(v) * versine);
     }
     // Here `angle >= 0.1` (or NaN, which propagates).
