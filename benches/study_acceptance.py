@@ -327,8 +327,9 @@ def scale(args: argparse.Namespace) -> dict[str, Any]:
             f"{c.completed}/{c.runs}" for c in table.cells) + " |")
         del s
     axes.flat[0].legend(fontsize=8)
-    figure.suptitle(f"RMS errors against the beaker disturbance scale ({describe()}; mean "
-                    f"and 95 % interval over {args.runs} seeds)", fontsize=11)
+    # Two lines: on one, the preset controller's description ran past the figure's edges.
+    figure.suptitle(f"RMS errors against the beaker disturbance scale\n{describe()}; mean "
+                    f"and 95 % interval over {args.runs} seeds", fontsize=11)
     figure.savefig(OUT / "scale.png", dpi=130)
     (OUT / "scale.md").write_text("\n".join(lines) + "\n")
     return summary
