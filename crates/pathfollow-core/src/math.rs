@@ -163,7 +163,7 @@ fn versine_series(x: f64) -> f64 {
 }
 
 /// Largest `|delta|` (rad) for [`sin_cos_offset`] (`delta^2 <= 0.0025`, inside the range of
-/// its series, [`sinc_series`] and [`versine_series`]).
+/// its sinc and versine series).
 pub const MAX_SIN_COS_OFFSET: f64 = 0.05;
 
 /// `(sin(a + delta), cos(a + delta))` from `(sin a, cos a)` by the angle-addition formulas, with
