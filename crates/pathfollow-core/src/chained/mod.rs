@@ -146,20 +146,8 @@ fn check_finite<const N: usize>(
     if all_finite(&values) {
         Ok(())
     } else {
-        first_non_finite(names, values)
+        first_failing(names, values, crate::error::finite)
     }
-}
-
-#[cold]
-#[inline(never)]
-fn first_non_finite<const N: usize>(
-    names: &'static [&'static str; N],
-    values: [f64; N],
-) -> Result<(), Error> {
-    for (&name, value) in names.iter().zip(values) {
-        crate::error::finite(name, value)?;
-    }
-    Ok(())
 }
 
 /// Results and intermediate terms of finite inputs: each must be finite ([`Error::Overflow`]
@@ -172,18 +160,20 @@ fn check_results<const N: usize>(
     if all_finite(&values) {
         Ok(())
     } else {
-        first_overflow(names, values)
+        first_failing(names, values, finite_result)
     }
 }
 
+/// The cold path of both checks: the first value `check` refuses, with its name.
 #[cold]
 #[inline(never)]
-fn first_overflow<const N: usize>(
+fn first_failing<const N: usize>(
     names: &'static [&'static str; N],
     values: [f64; N],
+    check: fn(&'static str, f64) -> Result<f64, Error>,
 ) -> Result<(), Error> {
     for (&name, value) in names.iter().zip(values) {
-        finite_result(name, value)?;
+        check(name, value)?;
     }
     Ok(())
 }
