@@ -18,6 +18,8 @@ demo: develop
 
 ## test: set up, then every check the CI runs
 test: rust-checks nostd develop-dev python-checks
+# A fresh clone builds once: incremental caches would only take disk (1.5 GB).
+test: export CARGO_INCREMENTAL = 0
 
 $(VENV)/.created:
 	$(PYTHON) -m venv $(VENV)
