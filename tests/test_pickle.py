@@ -64,6 +64,8 @@ def test_values_round_trip_equal(protocol: int) -> None:
         assert type(copied) is type(value)
         assert copied == value, value
         assert repr(copied) == repr(value)
+        if isinstance(value, pf.Experiment):  # not compared by `==`
+            assert copied.paper == value.paper and copied.name == value.name
     assert copy.deepcopy(values()[0]) == values()[0]
 
 
@@ -94,6 +96,7 @@ def test_results_round_trip_equal() -> None:
     copied = pickle.loads(pickle.dumps(result))
     assert copied == result
     assert repr(copied) == repr(result)
+    assert copied.paper == result.paper and copied.name == result.name
     assert copied.outcome == result.outcome and copied.outcome_text() == result.outcome_text()
     assert copied.summary == result.summary
     assert str(copied.table()) == str(result.table())

@@ -310,6 +310,17 @@ pub fn sinusoid_path() -> Result<InclinedSinusoid, Error> {
     )
 }
 
+/// The name and the paper's errors of the preset called `name` (`"helix"` or
+/// `"inclined_sinusoid"`), without building it: a build solves the lab's steady motion
+/// (~1.4 ms), which unpickling an experiment or a result does not need.
+pub fn preset_identity(name: &str) -> Option<(&'static str, PaperErrors)> {
+    match name {
+        "helix" => Some(("helix", PAPER_HELIX)),
+        "inclined_sinusoid" => Some(("inclined_sinusoid", PAPER_SINUSOID)),
+        _ => None,
+    }
+}
+
 /// The helix experiment (section V.A): `f` = 2.6 Hz, [`Gains::paper_helix`], see the module
 /// documentation for every setting.
 pub fn helix() -> Result<Experiment<Helix>, Error> {

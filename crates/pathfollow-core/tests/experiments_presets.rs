@@ -421,3 +421,13 @@ fn gradient_force_along_the_paths_is_a_few_percent_of_the_weight() {
         "sinusoid {on_sinusoid}"
     );
 }
+
+#[test]
+fn a_preset_identity_is_the_built_presets_name_and_paper_errors() {
+    let helix = experiments::helix().unwrap();
+    let sinusoid = experiments::inclined_sinusoid().unwrap();
+    for (name, paper) in [(helix.name, helix.paper), (sinusoid.name, sinusoid.paper)] {
+        assert_eq!(experiments::preset_identity(name), Some((name, paper)));
+    }
+    assert_eq!(experiments::preset_identity("spiral"), None);
+}

@@ -178,6 +178,16 @@ pub struct PyExperiment {
     config: SimConfig<AnyPath>,
 }
 
+/// The name and paper errors of the preset a pickle names (without building the preset).
+fn preset_identity(name: &str) -> PyResult<(&'static str, PaperErrors)> {
+    experiments::preset_identity(name).ok_or_else(|| {
+        input_error(
+            "experiment",
+            format!("unknown experiment {name:?} in a pickle"),
+        )
+    })
+}
+
 impl PyExperiment {
     /// The simulation configuration (for the virtual lab).
     pub(crate) fn config(&self) -> &SimConfig<AnyPath> {
@@ -566,16 +576,7 @@ impl PyExperiment {
     ) -> PyResult<Self> {
         let (disturbances, disturbance_scale) = lab;
         let (controller_model, feedforward) = knowledge;
-        let preset = match name {
-            "helix" => Self::helix()?,
-            "inclined_sinusoid" => Self::inclined_sinusoid()?,
-            _ => {
-                return Err(input_error(
-                    "experiment",
-                    format!("unknown experiment {name:?} in a pickle"),
-                ));
-            }
-        };
+        let (name, paper) = preset_identity(name)?;
         let recipe = Recipe {
             path: path.get().inner.clone(),
             path_args: path.get().args.clone(),
@@ -601,9 +602,10 @@ impl PyExperiment {
         };
         let config = recipe.build()?;
         Ok(Self {
+            name,
+            paper,
             recipe,
             config,
-            ..preset
         })
     }
 
@@ -1199,23 +1201,14 @@ impl PySimResult {
         control: Bound<'_, PyDict>,
         physics: Bound<'_, PyDict>,
     ) -> PyResult<Self> {
-        let preset = match name {
-            "helix" => PyExperiment::helix()?,
-            "inclined_sinusoid" => PyExperiment::inclined_sinusoid()?,
-            _ => {
-                return Err(input_error(
-                    "experiment",
-                    format!("unknown experiment {name:?} in a pickle"),
-                ));
-            }
-        };
+        let (name, paper) = preset_identity(name)?;
         let outcome = OUTCOME_NAMES
             .iter()
             .find(|n| **n == outcome)
             .ok_or_else(|| input_error("outcome", format!("unknown outcome {outcome:?}")))?;
         let result = Self {
-            name: preset.name,
-            paper: preset.paper,
+            name,
+            paper,
             recorder: Recorder::new(),
             reference: crate::convert::points(reference, "reference")?,
             outcome,
