@@ -199,6 +199,17 @@ impl PyExperiment {
         self.name
     }
 
+    /// The experiment of preset `name` (with the `paper` errors) that `recipe` builds.
+    fn built(name: &'static str, paper: PaperErrors, recipe: Recipe) -> PyResult<Self> {
+        let config = recipe.build()?;
+        Ok(Self {
+            name,
+            paper,
+            recipe,
+            config,
+        })
+    }
+
     fn from_preset(preset: Experiment<AnyPath>) -> PyResult<Self> {
         let c = &preset.config;
         let recipe = Recipe {
@@ -218,13 +229,7 @@ impl PyExperiment {
             duration: None,
             controller: Vec::new(),
         };
-        let config = recipe.build()?;
-        Ok(Self {
-            name: preset.name,
-            paper: preset.paper,
-            recipe,
-            config,
-        })
+        Self::built(preset.name, preset.paper, recipe)
     }
 }
 
@@ -390,13 +395,7 @@ impl PyExperiment {
                 }
             }
         }
-        let config = recipe.build()?;
-        Ok(Self {
-            name: self.name,
-            paper: self.paper,
-            recipe,
-            config,
-        })
+        Self::built(self.name, self.paper, recipe)
     }
 
     /// The same experiment in a lab that does not know its swimmer exactly (issue 12's
@@ -408,13 +407,7 @@ impl PyExperiment {
         let mut recipe = self.recipe.clone();
         recipe.swimmer = truth;
         recipe.controller_model = Some(model);
-        let config = recipe.build()?;
-        Ok(Self {
-            name: self.name,
-            paper: self.paper,
-            recipe,
-            config,
-        })
+        Self::built(self.name, self.paper, recipe)
     }
 
     /// Short name: `"helix"` or `"inclined_sinusoid"`.
@@ -600,13 +593,7 @@ impl PyExperiment {
                 .map(|(n, v)| Ok((n.clone(), Value::from_py(v)?)))
                 .collect::<PyResult<_>>()?,
         };
-        let config = recipe.build()?;
-        Ok(Self {
-            name,
-            paper,
-            recipe,
-            config,
-        })
+        Self::built(name, paper, recipe)
     }
 
     /// Equal when built from the same preset with the same parts.
