@@ -48,11 +48,12 @@ rust-checks:
 
 # The no_std proof: a #![no_std] crate with its own panic handler that calls the controller.
 # Anything in the dependency graph that links std makes it fail with a duplicate `panic_impl`.
+# The core's own no_std builds are linted (a warning there, e.g. an import only std uses, fails).
 nostd:
 	cargo check --manifest-path ci/nostd-check/Cargo.toml
 	cargo check --manifest-path ci/nostd-check/Cargo.toml --features alloc
-	cargo check -p pathfollow-core --no-default-features
-	cargo check -p pathfollow-core --no-default-features --features alloc
+	cargo clippy -p pathfollow-core --no-default-features -- -D warnings
+	cargo clippy -p pathfollow-core --no-default-features --features alloc -- -D warnings
 
 python-checks:
 	$(BIN)/python -m mypy.stubtest pathfollow._pathfollow

@@ -1,6 +1,6 @@
 //! The swimmer's body (helix tube and head) handed to the Stokes solver of [`crate::hydro`].
 
-use super::{HeadShape, Resistance, StokesMethod, SwimmerParams};
+use super::{Resistance, StokesMethod, SwimmerParams};
 use crate::Error;
 
 /// The Stokes resistance of the swimmer's whole body (helix tube and head with their
@@ -40,6 +40,7 @@ pub(super) fn swimmer_resistance(
 /// against the centre-line's end plane as [`super::head_centre`] places it.
 #[cfg(feature = "alloc")]
 pub(crate) fn hydro_body(params: &SwimmerParams) -> crate::hydro::Body {
+    use super::HeadShape;
     use crate::hydro::{AttachedHead, Body, HelicalTube, Shape, Side};
     let head = params.head.map(|head| AttachedHead {
         shape: match head.shape {
