@@ -384,7 +384,7 @@ mod tests {
         }
         for k in -2_000..2_000 {
             let node = (k as f64 + 0.5) * core::f64::consts::PI / 32.0;
-            for x in [node, next_up(node), next_down(node)] {
+            for x in [node, node.next_up(), node.next_down()] {
                 check(x);
             }
         }
@@ -447,17 +447,6 @@ mod tests {
         assert_eq!(STEP_HI + STEP_MID, core::f64::consts::PI / 32.0);
         assert!(STEP_LO.abs() < 1e-21);
         assert_eq!(STEP_HI.to_bits() & 0x1f_ffff, 0, "32 significant bits");
-    }
-
-    fn next_up(x: f64) -> f64 {
-        if x >= 0.0 {
-            f64::from_bits(x.to_bits() + 1)
-        } else {
-            f64::from_bits(x.to_bits() - 1)
-        }
-    }
-    fn next_down(x: f64) -> f64 {
-        -next_up(-x)
     }
 
     /// [`sin_cos_offset`] against `sin_cos` of the sum, for anchors over a turn (`|a| >= 0.1`,

@@ -64,6 +64,15 @@ impl ControllerState {
         }
     }
 
+    /// Sets the slip (a feedforward's or the observer's). A feedforward often repeats the
+    /// angles (constant on a helix): their sines and cosines are kept then.
+    pub(super) fn set_slip(&mut self, slip: Slip) {
+        if slip.alpha != self.slip.alpha || slip.beta != self.slip.beta {
+            self.slip_trig = self.slip_anchors.trig(&slip);
+        }
+        self.slip = slip;
+    }
+
     /// Time (s) of the last accepted pose.
     pub fn time(&self) -> Option<f64> {
         self.time
@@ -174,12 +183,7 @@ impl<P: Path> Controller<P> {
         slip_angle("beta", slip.beta)?;
         finite("alpha_dot", slip.alpha_dot)?;
         finite("beta_dot", slip.beta_dot)?;
-        // A feedforward often repeats the angles (constant on a helix): keep their sines.
-        let same_angles = slip.alpha == self.state.slip.alpha && slip.beta == self.state.slip.beta;
-        if !same_angles {
-            self.state.slip_trig = self.state.slip_anchors.trig(&slip);
-        }
-        self.state.slip = slip;
+        self.state.set_slip(slip);
         Ok(())
     }
 

@@ -22,13 +22,22 @@ pub(super) struct FadingMemory<T> {
     pub(super) rate: T,
     /// The last `(dt / T, theta)`: a camera's period repeats, and so does the `exp` (bit for
     /// bit the value it would compute). Starts at `(0, 1)`, itself exact.
-    pub(super) decay: (f64, f64),
+    decay: (f64, f64),
 }
 
 impl<T> FadingMemory<T>
 where
     T: Copy + Add<Output = T> + Sub<Output = T> + Mul<f64, Output = T>,
 {
+    /// A filter at `value` moving at `rate` (per s).
+    fn new(value: T, rate: T) -> Self {
+        Self {
+            value,
+            rate,
+            decay: (0.0, 1.0),
+        }
+    }
+
     fn update(&mut self, measurement: T, dt: f64, time_constant: f64) {
         let ratio = dt / time_constant;
         let theta = if ratio == self.decay.0 {
@@ -107,15 +116,14 @@ impl<P: Path> Controller<P> {
             } else {
                 0.0
             };
-            self.state.tracker = Some(FadingMemory {
-                value: coordinates,
-                rate: Vector3::new(
+            self.state.tracker = Some(FadingMemory::new(
+                coordinates,
+                Vector3::new(
                     s_dot,
                     guess.dot(&frame.normal) + tau * coordinates.z * s_dot,
                     guess.dot(&frame.binormal) - tau * coordinates.y * s_dot,
                 ),
-                decay: (0.0, 1.0),
-            });
+            ));
         }
         let Some(velocity) = velocity else {
             return;
@@ -131,11 +139,10 @@ impl<P: Path> Controller<P> {
             let (alpha, beta) =
                 frenet::slip_from_axis_and_velocity(frame, &pose.axis, &(velocity / speed));
             let measured = Vector2::new(alpha, beta);
-            let filter = self.state.slip_filter.get_or_insert(FadingMemory {
-                value: Vector2::new(self.state.slip.alpha, self.state.slip.beta),
-                rate: Vector2::new(self.state.slip.alpha_dot, self.state.slip.beta_dot),
-                decay: (0.0, 1.0),
-            });
+            let filter = self.state.slip_filter.get_or_insert(FadingMemory::new(
+                Vector2::new(self.state.slip.alpha, self.state.slip.beta),
+                Vector2::new(self.state.slip.alpha_dot, self.state.slip.beta_dot),
+            ));
             match dt {
                 Some(dt) => filter.update(measured, dt, time_constant),
                 None => filter.value = measured,

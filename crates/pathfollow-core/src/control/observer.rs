@@ -194,9 +194,6 @@ impl<P: Path> Controller<P> {
             alpha_dot: if feed_rates { rates.x } else { 0.0 },
             beta_dot: if feed_rates { rates.y } else { 0.0 },
         };
-        if slip.alpha != self.state.slip.alpha || slip.beta != self.state.slip.beta {
-            self.state.slip_trig = self.state.slip_anchors.trig(&slip);
-        }
-        self.state.slip = slip;
+        self.state.set_slip(slip);
     }
 }

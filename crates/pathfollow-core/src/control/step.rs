@@ -115,14 +115,14 @@ impl<P: Path> Controller<P> {
         let (q, angles) =
             match frenet::error_and_trig_from_axis(frame, &pose.position, &pose.axis, st) {
                 Ok(ok) => ok,
-                Err(e) => return self.outside(e, &pose, &projection, period),
+                Err(e) => return self.outside(e, None, &pose, &projection, period),
             };
         let t = match chained::trig_from_finite(&q, frame.curvature, angles) {
             Ok(t) => t,
-            Err(e) => return self.outside(e, &pose, &projection, period),
+            Err(e) => return self.outside(e, Some(q), &pose, &projection, period),
         };
         if let Err(e) = self.check_margins(&domain(&t, st, &pose.axis, frame), speed, extra) {
-            return self.outside(e, &pose, &projection, period);
+            return self.outside(e, Some(q), &pose, &projection, period);
         }
 
         let law = chained::steering_with(&q, &t, &self.gains, &frame.geometry(), speed, &slip, st)?;
@@ -184,35 +184,27 @@ impl<P: Path> Controller<P> {
     }
 
     /// A valid pose outside the domain (no wind frame fits, or a margin is crossed): the
-    /// recovery law when configured (`Error::OutsideDomain` only), else the error.
+    /// recovery law when configured (`Error::OutsideDomain` only), else the error. `q` is the
+    /// error state when one was found (`None` when no wind frame fits).
     #[cold]
     #[inline(never)]
     fn outside(
         &mut self,
         error: Error,
+        q: Option<ErrorState>,
         pose: &Pose,
         projection: &Projection,
         period: f64,
     ) -> Result<StepOutput, Error> {
         match (error, self.settings.recovery) {
-            (Error::OutsideDomain { limit, .. }, Some(recovery)) => {
-                let q = frenet::error_and_trig_from_axis(
-                    &projection.frame,
-                    &pose.position,
-                    &pose.axis,
-                    self.state.slip_trig,
-                )
-                .ok()
-                .map(|(q, _)| q);
-                self.recover(
-                    pose,
-                    projection,
-                    q,
-                    RecoveryCause::Domain(limit),
-                    recovery,
-                    period,
-                )
-            }
+            (Error::OutsideDomain { limit, .. }, Some(recovery)) => self.recover(
+                pose,
+                projection,
+                q,
+                RecoveryCause::Domain(limit),
+                recovery,
+                period,
+            ),
             (e, _) => Err(e),
         }
     }
