@@ -19,6 +19,8 @@ pub mod allocation;
 pub mod calibration;
 #[cfg(feature = "std")]
 pub mod calibration_grid;
+#[cfg(feature = "std")]
+pub mod fit;
 mod gradient;
 #[cfg(feature = "alloc")]
 pub mod mpem;
@@ -28,6 +30,11 @@ pub use allocation::{Allocation, GivenUp, GradientDemand, allocate, field_invers
 pub use calibration::CoilCalibration;
 #[cfg(feature = "std")]
 pub use calibration_grid::CalibrationGrid;
+#[cfg(feature = "std")]
+pub use fit::{
+    ChannelFit, Expansion, FitOptions, FitReport, MpemFit, SourceSpec, fit_mpem, harmonic_sources,
+    rig_sources,
+};
 pub use gradient::{CoilErrors, GRADIENT_NODES, loop_field_gradient};
 #[cfg(feature = "alloc")]
 pub use mpem::{MpemModel, MultipoleSource, RigModel};

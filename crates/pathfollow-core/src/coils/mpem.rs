@@ -13,8 +13,10 @@
 //! `-grad(A_n r^n P_n) = -A_n r^(n-1) ((n P_n - c P_n') r_hat + P_n' z)`, `c = cos t`, with
 //! the Legendre polynomials and their derivatives by Bonnet's recurrences. Its gradient (T/m)
 //! is by five-point central differences of that field at a step of `1e-4` of the distance to
-//! the nearest source: truncation ~1e-16 relative, rounding ~1e-12, far below a calibrated
-//! model's own error (~1 %).
+//! the nearest exterior source (1 um for a coil of interior series only, polynomials without
+//! singularity): truncation ~1e-16 relative, rounding ~1e-12, far below a calibrated model's
+//! own error (~1 %). An interior series is defined at its centre too (the first order's
+//! uniform field), an exterior one is not.
 
 use super::allocation::{Allocation, GradientDemand, allocate};
 use super::rig::{
@@ -25,6 +27,9 @@ use crate::math::Matrix3;
 use crate::{Error, Vector3, math};
 use alloc::string::String;
 use alloc::vec::Vec;
+
+/// The finite-difference step (m) of the gradient of a coil of interior series only.
+const INTERIOR_STEP: f64 = 1e-6;
 
 /// One point source of a coil.
 #[derive(Clone, Debug, PartialEq)]
@@ -50,9 +55,14 @@ impl MultipoleSource {
     }
 
     /// `-grad psi` (T/A) at `point` (m). Fails at the source itself.
-    fn field(&self, point: &Vector3) -> Result<Vector3, Error> {
+    pub(crate) fn field(&self, point: &Vector3) -> Result<Vector3, Error> {
         let offset = point - self.position;
         let r = math::norm(&offset);
+        if r == 0.0 && self.b.is_empty() {
+            // An interior series at its centre: only the first order's uniform field remains.
+            let z = self.direction / math::norm(&self.direction);
+            return Ok(z * -self.a.first().copied().unwrap_or(0.0));
+        }
         if !(r > 0.0) {
             return Err(Error::OutOfRange {
                 name: "distance from a multipole source (m)",
@@ -152,14 +162,21 @@ impl MpemModel {
         point: &Vector3,
     ) -> Result<(Vector3, [f64; 5]), Error> {
         let field = Self::sum_field(sources, point)?;
-        let nearest = sources
-            .iter()
-            .map(|s| math::norm(&(point - s.position)))
-            .fold(f64::INFINITY, f64::min);
         if sources.is_empty() {
             return Ok((field, [0.0; 5]));
         }
-        let h = 1e-4 * nearest;
+        // The step scales with the distance to the nearest singularity: the exterior series'
+        // centres. Interior series are polynomials, singular nowhere: 1 um steps.
+        let nearest = sources
+            .iter()
+            .filter(|s| !s.b.is_empty())
+            .map(|s| math::norm(&(point - s.position)))
+            .fold(f64::INFINITY, f64::min);
+        let h = if nearest.is_finite() {
+            1e-4 * nearest
+        } else {
+            INTERIOR_STEP
+        };
         let mut g = Matrix3::zeros();
         for j in 0..3 {
             let mut dp = Vector3::zeros();

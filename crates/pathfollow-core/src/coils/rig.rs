@@ -518,6 +518,33 @@ impl CoilRig {
         &self.channels[..self.channel_count]
     }
 
+    /// A rig exactly as [`CoilRig::channels`], [`CoilRig::windings`] and the quadrature fields
+    /// of another describe it (a saved or pickled rig): checked as by [`CoilRig::new`], but
+    /// the axes kept bit for bit (each must be unit within `1e-12`) instead of normalised.
+    pub fn from_parts(
+        channels: &[Channel],
+        windings: &[Winding],
+        section_nodes: usize,
+        gradient_nodes: u32,
+    ) -> Result<Self, Error> {
+        let mut rig = Self::new(channels, windings)?;
+        for (slot, w) in rig.windings.iter_mut().zip(windings) {
+            let norm = math::norm(&w.axis);
+            if !((norm - 1.0).abs() <= 1e-12) {
+                return Err(Error::OutOfRange {
+                    name: "norm of a restored winding's axis",
+                    value: norm,
+                    expected: "1 within 1e-12",
+                });
+            }
+            slot.axis = w.axis;
+        }
+        rig.section_nodes = section_nodes;
+        rig.gradient_nodes = gradient_nodes;
+        rig.check_quadrature()?;
+        Ok(rig)
+    }
+
     /// The windings.
     pub fn windings(&self) -> &[Winding] {
         &self.windings[..self.winding_count]

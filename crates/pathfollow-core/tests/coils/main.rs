@@ -4,5 +4,6 @@
 //! one topic.
 
 mod field;
+mod fit;
 mod magpylib;
 mod rig;
