@@ -13,6 +13,7 @@ mod batch;
 mod board;
 mod calibration;
 mod chained;
+mod coil_maps;
 mod control;
 mod convert;
 mod disturbances;

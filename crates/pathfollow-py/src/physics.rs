@@ -681,6 +681,11 @@ impl PyCoilSystem {
         }
     }
 
+    /// `parameters` of the three pairs (an `InputError` for a rig).
+    pub(crate) fn helmholtz_parameters<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        self.parameters(py)
+    }
+
     /// The N-coil model: the rig, or the pairs as one (each pair a channel of two windings).
     pub fn rig(&self) -> PyResult<RigModel> {
         match &self.1 {
@@ -1159,6 +1164,164 @@ impl PyCoilSystem {
         }
         .py()?;
         command_dict(py, &c)
+    }
+
+    // ---- Field-per-ampere maps, MPEM export, plain-data state (see `coil_maps.rs`). ----
+
+    /// Fits a multipole (MPEM) model to field-per-ampere maps: `points` (m, shape (P, 3)) and
+    /// `field_per_ampere` (T/A, shape (P, N, 3), channel `k`'s field at point `i`). `sources`:
+    /// `"harmonic"` (no geometry: the solid-harmonic series about `centre` to degree `order`,
+    /// default 6), `"rig"` (an interior series of orders 1..`order`, default 12, on each
+    /// winding's axis of `rig`, a CoilSystem of windings, at the point nearest `centre`),
+    /// `"dipoles"` (an exterior series, a dipole and higher orders to `order`, default 6, at
+    /// each winding's centre) or a list per channel of dicts (`position` (m), `direction`,
+    /// `expansion` `"interior"`/`"exterior"`, `order`, optional `first_order`). `centre`
+    /// (m): default the middle of the points' bounding box. `regularisation`: Tikhonov
+    /// lambda relative to the largest singular value squared (0: none). `folds`: the
+    /// cross-validation's folds (0: none). `max_current` (A) and `resistance` (ohm): the
+    /// drivers (default `rig`'s, else 8 A and 1 ohm). Returns the fitted CoilSystem (kind
+    /// `"mpem"`) and the report: per channel `rms_residual`, `max_residual`, `rms_field`,
+    /// `held_out_rms` (T/A), their ratios to the RMS field, `condition`; `text`, a table.
+    #[staticmethod]
+    #[pyo3(signature = (
+        points, field_per_ampere, *, sources=None,
+        order=None, centre=None, rig=None, regularisation=0.0, folds=5, max_current=None,
+        resistance=None, name="fitted maps".to_owned()
+    ), text_signature = "(points, field_per_ampere, *, sources='harmonic', order=None, \
+        centre=None, rig=None, regularisation=0.0, folds=5, max_current=None, \
+        resistance=None, name='fitted maps')")]
+    #[allow(clippy::too_many_arguments)]
+    fn fit_maps<'py>(
+        py: Python<'py>,
+        points: &Bound<'py, PyAny>,
+        field_per_ampere: &Bound<'py, PyAny>,
+        sources: Option<Bound<'py, PyAny>>,
+        order: Option<usize>,
+        centre: Option<&Bound<'py, PyAny>>,
+        rig: Option<PyRef<'py, Self>>,
+        regularisation: f64,
+        folds: usize,
+        max_current: Option<&Bound<'py, PyAny>>,
+        resistance: Option<&Bound<'py, PyAny>>,
+        name: String,
+    ) -> PyResult<(Self, Bound<'py, PyDict>)> {
+        let n = field_per_ampere.getattr("shape").ok().and_then(|s| s.get_item(1).ok());
+        let n: usize = match n {
+            Some(v) => v.extract()?,
+            None => py
+                .import("numpy")?
+                .call_method1("shape", (field_per_ampere,))?
+                .get_item(1)?
+                .extract()?,
+        };
+        let per = |v: Option<&Bound<'py, PyAny>>, what: &str| -> PyResult<Option<Vec<f64>>> {
+            v.filter(|v| !v.is_none())
+                .map(|v| per_channel(v, what, n))
+                .transpose()
+        };
+        let sources = match sources.filter(|s| !s.is_none()) {
+            Some(s) => s,
+            None => pyo3::types::PyString::new(py, "harmonic").into_any(),
+        };
+        crate::coil_maps::fit_maps(
+            py,
+            points,
+            field_per_ampere,
+            crate::coil_maps::FitArgs {
+                sources: &sources,
+                order,
+                centre,
+                rig: rig.as_deref(),
+                regularisation,
+                folds,
+                max_current: per(max_current, "max_current")?,
+                resistance: per(resistance, "resistance")?,
+                name,
+            },
+        )
+    }
+
+    /// `fit_maps` of the maps in the file `path` (`pathfollow.coil_maps.read_maps`: CSV or
+    /// NPZ); the same keywords, the model named after the file unless `name` is given.
+    #[staticmethod]
+    #[pyo3(signature = (path, **kwargs))]
+    fn from_maps<'py>(
+        py: Python<'py>,
+        path: &Bound<'py, PyAny>,
+        kwargs: Option<&Bound<'py, PyDict>>,
+    ) -> PyResult<(Self, Bound<'py, PyDict>)> {
+        let maps = py
+            .import("pathfollow.coil_maps")?
+            .getattr("read_maps")?
+            .call1((path,))?;
+        let kwargs = match kwargs {
+            Some(k) => k.copy()?,
+            None => PyDict::new(py),
+        };
+        if !kwargs.contains("name")? {
+            let os = py.import("os")?;
+            let base = os.getattr("path")?.call_method1("basename", (os.call_method1("fspath", (path,))?,))?;
+            kwargs.set_item("name", base)?;
+        }
+        let (system, report): (Bound<'py, Self>, Bound<'py, PyDict>) = py
+            .get_type::<Self>()
+            .getattr("fit_maps")?
+            .call((maps.get_item(0)?, maps.get_item(1)?), Some(&kwargs))?
+            .extract()?;
+        Ok((system.get().clone(), report))
+    }
+
+    /// Writes this multipole model in mag_manip's MPEM YAML layout (`pathfollow.mpem.write_mpem`;
+    /// `from_mpem` reads it back exactly; needs PyYAML). Only for kind `"mpem"`: fit the maps
+    /// of another (`to_maps`, `from_maps`) first.
+    fn to_mpem(&self, py: Python<'_>, path: &Bound<'_, PyAny>) -> PyResult<()> {
+        if !matches!(self.1, Some(RigModel::Multipole(..))) {
+            return Err(input_error(
+                "coil system",
+                format!(
+                    "to_mpem writes a multipole model; this CoilSystem is '{}': fit its maps                      first (CoilSystem.from_maps or fit_maps of to_maps' output)",
+                    self.kind()
+                ),
+            ));
+        }
+        let state = crate::coil_maps::rig_parameters(py, self)?;
+        py.import("pathfollow.mpem")?
+            .getattr("write_mpem")?
+            .call1((path, state))?;
+        Ok(())
+    }
+
+    /// Writes the field per ampere (T/A) of every channel at `points` (m, shape (P, 3)) to
+    /// `path`: CSV or NPZ by its suffix (`pathfollow.coil_maps.write_maps`).
+    fn to_maps(&self, py: Python<'_>, path: &Bound<'_, PyAny>, points: &Bound<'_, PyAny>) -> PyResult<()> {
+        let (points, field) = crate::coil_maps::field_maps(py, self, points)?;
+        py.import("pathfollow.coil_maps")?
+            .getattr("write_maps")?
+            .call1((path, points, field))?;
+        Ok(())
+    }
+
+    /// This system as plain data: `kind` and, for the pairs, their `parameters`; for a rig of
+    /// windings its channels (`max_current` (A), `resistance` (ohm)), `windings` and
+    /// quadrature; for a multipole model its channels, `name`, `workspace`, `coils` and
+    /// `offset` (each source's `position` (m), `direction`, `a`, `b`).
+    #[getter]
+    fn rig_parameters<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        crate::coil_maps::rig_parameters(py, self)
+    }
+
+    /// The CoilSystem of `rig_parameters`, exactly.
+    #[staticmethod]
+    fn from_rig_parameters(parameters: &Bound<'_, PyAny>) -> PyResult<Self> {
+        crate::coil_maps::from_rig_parameters(parameters)
+    }
+
+    /// Pickling, every kind: `from_rig_parameters(rig_parameters)`.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, PyDict>,))> {
+        Ok((
+            py.get_type::<Self>().getattr("from_rig_parameters")?,
+            (crate::coil_maps::rig_parameters(py, self)?,),
+        ))
     }
 
     fn __repr__(&self) -> String {
