@@ -7,6 +7,7 @@ from __future__ import annotations
 import copy
 import pickle
 from pathlib import Path
+from typing import Any, Callable
 
 import numpy as np
 import pytest
@@ -179,7 +180,8 @@ CSV_OK = "x,y,z,channel,bx,by,bz\n0,0,0,0,1e-4,0,0\n0,0,0,1,0,1e-4,0\n0.01,0,0,1
     (lambda t: t + "0,0,0.02,0,0,1e-4,0\n", "no row for channel 1"),
     (lambda t: t.split("\n")[0] + "\n", "no maps"),
 ])
-def test_bad_csv_maps_are_input_errors_naming_the_line(tmp_path: Path, edit, message: str) -> None:  # type: ignore[no-untyped-def]
+def test_bad_csv_maps_are_input_errors_naming_the_line(
+        tmp_path: Path, edit: Callable[[str], str], message: str) -> None:
     good = tmp_path / "good.csv"
     good.write_text(CSV_OK)
     points, field = read_maps(good)
@@ -201,7 +203,8 @@ def test_bad_csv_maps_are_input_errors_naming_the_line(tmp_path: Path, edit, mes
 def test_bad_npz_maps_are_input_errors_naming_the_array(
         tmp_path: Path, arrays: dict[str, np.ndarray], message: str) -> None:
     path = tmp_path / "bad.npz"
-    np.savez(path, **arrays)
+    save: Any = np.savez
+    save(path, **arrays)
     with pytest.raises(InputError, match=message) as info:
         read_maps(path)
     assert "bad.npz" in str(info.value)

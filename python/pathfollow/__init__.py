@@ -16,7 +16,9 @@ exposed here. All quantities are SI: m, s, rad, T, A.
   :class:`CoilCalibration` fits the coils' model to a gaussmeter sweep;
   ``CoilSystem.eight_coil()`` and ``CoilSystem.from_mpem(path)`` (a calibration of ETH's
   ``mag_manip``, read by :mod:`pathfollow.mpem`) are rigs of N coils with their bounded
-  current allocation (``CoilSystem.allocate``);
+  current allocation (``CoilSystem.allocate``); ``CoilSystem.from_maps(path)`` fits a
+  multipole model to measured field-per-ampere maps (:mod:`pathfollow.coil_maps`), and
+  ``to_maps`` / ``to_mpem`` export any rig's;
   :class:`Disturbances` the lab's disturbances (``"ideal"``, ``"beaker"``).
 - :mod:`pathfollow.lab`: the real-time lab loop (camera to coils, watchdog) and the virtual lab.
 - :mod:`pathfollow.vision` (the ``vision`` extra, OpenCV; imported on its own): calibrated stereo
@@ -45,7 +47,20 @@ exposed here. All quantities are SI: m, s, rad, T, A.
   :class:`Status`, the status of a control step.
 """
 
-from pathfollow import analysis, baselines, chained, errors, experiments, hydro, log, mpem, names, table, viewers
+from pathfollow import (
+    analysis,
+    baselines,
+    chained,
+    coil_maps,
+    errors,
+    experiments,
+    hydro,
+    log,
+    mpem,
+    names,
+    table,
+    viewers,
+)
 from pathfollow._pathfollow import (
     CoilCalibration,
     CoilCalibrationGrid,

@@ -560,7 +560,8 @@ class Swimmer:
 @final
 class CoilSystem:
     """Three orthogonal Helmholtz pairs (x, y, z) with their drivers (SI keywords), or a rig
-    of N coils (``eight_coil()``, ``from_mpem(path)``)."""
+    of N coils (``eight_coil()``, ``from_mpem(path)``, a multipole model fitted to
+    field-per-ampere maps: ``from_maps(path)``, ``fit_maps(points, field_per_ampere)``)."""
 
     def __new__(
         cls,
@@ -583,6 +584,44 @@ class CoilSystem:
         max_current: float | Sequence[float] | None = None,
         resistance: float | Sequence[float] | None = None,
     ) -> CoilSystem: ...
+    @staticmethod
+    def fit_maps(
+        points: npt.ArrayLike,
+        field_per_ampere: npt.ArrayLike,
+        *,
+        sources: Literal["harmonic", "rig", "dipoles"]
+        | Sequence[Sequence[Mapping[str, Any]]] = "harmonic",
+        order: int | None = None,
+        centre: _Vector | None = None,
+        rig: CoilSystem | None = None,
+        regularisation: float = 0.0,
+        folds: int = 5,
+        max_current: float | Sequence[float] | None = None,
+        resistance: float | Sequence[float] | None = None,
+        name: str = "fitted maps",
+    ) -> tuple[CoilSystem, dict[str, Any]]: ...
+    @staticmethod
+    def from_maps(
+        path: str | os.PathLike[str],
+        *,
+        sources: Literal["harmonic", "rig", "dipoles"]
+        | Sequence[Sequence[Mapping[str, Any]]] = "harmonic",
+        order: int | None = None,
+        centre: _Vector | None = None,
+        rig: CoilSystem | None = None,
+        regularisation: float = 0.0,
+        folds: int = 5,
+        max_current: float | Sequence[float] | None = None,
+        resistance: float | Sequence[float] | None = None,
+        name: str | None = None,
+    ) -> tuple[CoilSystem, dict[str, Any]]: ...
+    def to_mpem(self, path: str | os.PathLike[str]) -> None: ...
+    def to_maps(self, path: str | os.PathLike[str], points: npt.ArrayLike) -> None: ...
+    @property
+    def rig_parameters(self) -> dict[str, Any]: ...
+    @staticmethod
+    def from_rig_parameters(parameters: Mapping[str, Any]) -> CoilSystem: ...
+    def __reduce__(self) -> tuple[Any, tuple[dict[str, Any]]]: ...
     @staticmethod
     def default_parameters() -> dict[str, Any]: ...
     def __getnewargs_ex__(self) -> tuple[tuple[()], dict[str, Any]]: ...

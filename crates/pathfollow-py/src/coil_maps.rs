@@ -3,17 +3,16 @@
 //! writing maps) and `pathfollow.mpem` (writing MPEM files), and for pickling every kind.
 
 use numpy::{PyArray2, PyArray3, PyReadonlyArray2, PyReadonlyArray3};
-use pathfollow_core::coils::{
-    Channel, CoilRig, CoilSystem, Expansion, FitOptions, FitReport, MpemModel, MultipoleSource,
-    RigModel, SourceSpec, Winding, fit_mpem, harmonic_sources, rig_sources,
-};
 use pathfollow_core::Vector3;
+use pathfollow_core::coils::{
+    Channel, CoilRig, Expansion, FitOptions, FitReport, MpemModel, MultipoleSource, RigModel,
+    SourceSpec, Winding, fit_mpem, harmonic_sources, rig_sources,
+};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 use crate::convert::vector3;
 use crate::errors::{IntoPyResult, input_error};
-use crate::physics::PyCoilSystem;
 
 fn source_dict<'py>(py: Python<'py>, s: &MultipoleSource) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
@@ -72,11 +71,8 @@ fn channels_of(max_current: Vec<f64>, resistance: Vec<f64>) -> Vec<Channel> {
         .collect()
 }
 
-/// The state of any `CoilSystem` as plain data (`CoilSystem.rig_parameters`).
-pub(crate) fn rig_parameters<'py>(
-    py: Python<'py>,
-    system: &PyCoilSystem,
-) -> PyResult<Bound<'py, PyDict>> {
+/// The state of a rig as plain data (`CoilSystem.rig_parameters`).
+pub(crate) fn rig_parameters<'py>(py: Python<'py>, rig: &RigModel) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     let channels = |d: &Bound<'py, PyDict>, channels: &[Channel]| -> PyResult<()> {
         d.set_item(
@@ -88,12 +84,8 @@ pub(crate) fn rig_parameters<'py>(
             channels.iter().map(|c| c.resistance).collect::<Vec<_>>(),
         )
     };
-    match &system.1 {
-        None => {
-            d.set_item("kind", "helmholtz")?;
-            d.set_item("parameters", system.helmholtz_parameters(py)?)?;
-        }
-        Some(RigModel::Windings(rig)) => {
+    match rig {
+        RigModel::Windings(rig) => {
             d.set_item("kind", "windings")?;
             channels(&d, rig.channels())?;
             let windings = PyList::empty(py);
@@ -112,7 +104,7 @@ pub(crate) fn rig_parameters<'py>(
             d.set_item("section_nodes", rig.section_nodes)?;
             d.set_item("gradient_nodes", rig.gradient_nodes)?;
         }
-        Some(RigModel::Multipole(model, ch)) => {
+        RigModel::Multipole(model, ch) => {
             d.set_item("kind", "mpem")?;
             channels(&d, ch)?;
             d.set_item("name", &model.name)?;
@@ -136,25 +128,15 @@ pub(crate) fn rig_parameters<'py>(
     Ok(d)
 }
 
-/// The `CoilSystem` of `rig_parameters`' dict, exactly.
-pub(crate) fn from_rig_parameters(d: &Bound<'_, PyAny>) -> PyResult<PyCoilSystem> {
-    let kind: String = d.get_item("kind")?.extract()?;
+/// The rig of `rig_parameters`' dict of kind `kind` (`windings` or `mpem`), exactly.
+pub(crate) fn from_rig_parameters(d: &Bound<'_, PyAny>, kind: &str) -> PyResult<RigModel> {
     let channels = || -> PyResult<Vec<Channel>> {
         Ok(channels_of(
             d.get_item("max_current")?.extract()?,
             d.get_item("resistance")?.extract()?,
         ))
     };
-    match kind.as_str() {
-        "helmholtz" => {
-            let parameters = d.get_item("parameters")?.cast_into::<PyDict>()?;
-            let class = d.py().get_type::<PyCoilSystem>();
-            Ok(class
-                .call((), Some(&parameters))?
-                .cast_into::<PyCoilSystem>()?
-                .get()
-                .clone())
-        }
+    match kind {
         "windings" => {
             let windings = d
                 .get_item("windings")?
@@ -179,12 +161,9 @@ pub(crate) fn from_rig_parameters(d: &Bound<'_, PyAny>) -> PyResult<PyCoilSystem
                 d.get_item("gradient_nodes")?.extract()?,
             )
             .py()?;
-            Ok(PyCoilSystem(CoilSystem::default(), Some(RigModel::Windings(rig))))
+            Ok(RigModel::Windings(rig))
         }
-        "mpem" => Ok(PyCoilSystem(
-            CoilSystem::default(),
-            Some(RigModel::multipole(mpem_model(d)?, channels()?).py()?),
-        )),
+        "mpem" => RigModel::multipole(mpem_model(d)?, channels()?).py(),
         other => Err(input_error(
             "coil system kind",
             format!("unknown coil system kind '{other}' (helmholtz, windings or mpem)"),
@@ -209,13 +188,13 @@ fn source_specs(
     sources: &Bound<'_, PyAny>,
     order: Option<usize>,
     centre: Vector3,
-    rig: Option<&PyCoilSystem>,
+    rig: Option<&RigModel>,
     channels: usize,
 ) -> PyResult<Vec<Vec<SourceSpec>>> {
     if let Ok(text) = sources.extract::<String>() {
         let windings = || -> PyResult<CoilRig> {
-            match rig.map(|r| r.rig()).transpose()? {
-                Some(RigModel::Windings(rig)) => Ok(rig),
+            match rig {
+                Some(RigModel::Windings(rig)) => Ok(*rig),
                 _ => Err(input_error(
                     "rig",
                     format!(
@@ -227,8 +206,18 @@ fn source_specs(
         };
         let specs = match text.as_str() {
             "harmonic" => vec![harmonic_sources(&centre, order.unwrap_or(6)); channels],
-            "rig" => rig_sources(&windings()?, &centre, order.unwrap_or(12), Expansion::Interior),
-            "dipoles" => rig_sources(&windings()?, &centre, order.unwrap_or(6), Expansion::Exterior),
+            "rig" => rig_sources(
+                &windings()?,
+                &centre,
+                order.unwrap_or(12),
+                Expansion::Interior,
+            ),
+            "dipoles" => rig_sources(
+                &windings()?,
+                &centre,
+                order.unwrap_or(6),
+                Expansion::Exterior,
+            ),
             other => {
                 return Err(input_error(
                     "sources",
@@ -305,7 +294,7 @@ pub(crate) struct FitArgs<'a, 'py> {
     pub sources: &'a Bound<'py, PyAny>,
     pub order: Option<usize>,
     pub centre: Option<&'a Bound<'py, PyAny>>,
-    pub rig: Option<&'a PyCoilSystem>,
+    pub rig: Option<RigModel>,
     pub regularisation: f64,
     pub folds: usize,
     pub max_current: Option<Vec<f64>>,
@@ -313,19 +302,22 @@ pub(crate) struct FitArgs<'a, 'py> {
     pub name: String,
 }
 
-/// The fitted `CoilSystem` and its report of the maps `points` (P, 3) and `field` (P, N, 3).
+/// The fitted rig and its report of the maps `points` (P, 3) and `field` (P, N, 3).
 pub(crate) fn fit_maps<'py>(
     py: Python<'py>,
     points: &Bound<'py, PyAny>,
     field: &Bound<'py, PyAny>,
     args: FitArgs<'_, 'py>,
-) -> PyResult<(PyCoilSystem, Bound<'py, PyDict>)> {
+) -> PyResult<(RigModel, Bound<'py, PyDict>)> {
     let np = py.import("numpy")?;
     let as_float = |a: &Bound<'py, PyAny>| np.call_method1("asarray", (a, "float64"));
     let points = as_float(points)?;
     let field = as_float(field)?;
     let points: PyReadonlyArray2<'py, f64> = points.extract().map_err(|_| {
-        input_error("points", "points must be an array of shape (P, 3) (m)".to_owned())
+        input_error(
+            "points",
+            "points must be an array of shape (P, 3) (m)".to_owned(),
+        )
     })?;
     let field: PyReadonlyArray3<'py, f64> = field.extract().map_err(|_| {
         input_error(
@@ -371,7 +363,13 @@ pub(crate) fn fit_maps<'py>(
         }
         None => Vector3::zeros(),
     };
-    let specs = source_specs(args.sources, args.order, centre, args.rig, channels)?;
+    let specs = source_specs(
+        args.sources,
+        args.order,
+        centre,
+        args.rig.as_ref(),
+        channels,
+    )?;
     let fit = fit_mpem(
         &args.name,
         &pts,
@@ -384,7 +382,7 @@ pub(crate) fn fit_maps<'py>(
     )
     .py()?;
     let n = fit.model.coils.len();
-    let rig_channels = match args.rig.map(|r| r.rig()).transpose()? {
+    let rig_channels = match &args.rig {
         Some(r) if r.channels().len() == n => Some(r.channels().to_vec()),
         _ => None,
     };
@@ -393,12 +391,16 @@ pub(crate) fn fit_maps<'py>(
     };
     let max_current = pick(
         args.max_current,
-        rig_channels.as_ref().map(|c| c.iter().map(|c| c.max_current).collect()),
+        rig_channels
+            .as_ref()
+            .map(|c| c.iter().map(|c| c.max_current).collect()),
         8.0,
     );
     let resistance = pick(
         args.resistance,
-        rig_channels.as_ref().map(|c| c.iter().map(|c| c.resistance).collect()),
+        rig_channels
+            .as_ref()
+            .map(|c| c.iter().map(|c| c.resistance).collect()),
         1.0,
     );
     if max_current.len() != n || resistance.len() != n {
@@ -407,23 +409,23 @@ pub(crate) fn fit_maps<'py>(
             format!("max_current and resistance need one value per channel ({n})"),
         ));
     }
-    let system = PyCoilSystem(
-        CoilSystem::default(),
-        Some(RigModel::multipole(fit.model, channels_of(max_current, resistance)).py()?),
-    );
-    Ok((system, report_dict(py, &fit.report)?))
+    let rig = RigModel::multipole(fit.model, channels_of(max_current, resistance)).py()?;
+    Ok((rig, report_dict(py, &fit.report)?))
 }
 
-/// The field per ampere (T/A), shape (P, N, 3), of `system` at `points` (m, shape (P, 3)).
+/// The field per ampere (T/A), shape (P, N, 3), of `rig` at `points` (m, shape (P, 3)).
 pub(crate) fn field_maps<'py>(
     py: Python<'py>,
-    system: &PyCoilSystem,
+    rig: &RigModel,
     points: &Bound<'py, PyAny>,
 ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray3<f64>>)> {
     let np = py.import("numpy")?;
     let array = np.call_method1("asarray", (points, "float64"))?;
     let points: PyReadonlyArray2<'py, f64> = array.extract().map_err(|_| {
-        input_error("points", "points must be an array of shape (P, 3) (m)".to_owned())
+        input_error(
+            "points",
+            "points must be an array of shape (P, 3) (m)".to_owned(),
+        )
     })?;
     let p = points.as_array();
     if p.ncols() != 3 {
@@ -432,13 +434,10 @@ pub(crate) fn field_maps<'py>(
             format!("points must have shape (P, 3), got {:?}", p.shape()),
         ));
     }
-    let rig = system.rig()?;
     let n = rig.channels().len();
     let mut out = numpy::ndarray::Array3::<f64>::zeros((p.nrows(), n, 3));
     for (i, r) in p.rows().into_iter().enumerate() {
-        let m = rig
-            .actuation_matrix(&Vector3::new(r[0], r[1], r[2]))
-            .py()?;
+        let m = rig.actuation_matrix(&Vector3::new(r[0], r[1], r[2])).py()?;
         for k in 0..n {
             for a in 0..3 {
                 out[[i, k, a]] = m.columns[k][a];

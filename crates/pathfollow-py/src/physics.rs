@@ -681,11 +681,6 @@ impl PyCoilSystem {
         }
     }
 
-    /// `parameters` of the three pairs (an `InputError` for a rig).
-    pub(crate) fn helmholtz_parameters<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        self.parameters(py)
-    }
-
     /// The N-coil model: the rig, or the pairs as one (each pair a channel of two windings).
     pub fn rig(&self) -> PyResult<RigModel> {
         match &self.1 {
@@ -1205,7 +1200,10 @@ impl PyCoilSystem {
         resistance: Option<&Bound<'py, PyAny>>,
         name: String,
     ) -> PyResult<(Self, Bound<'py, PyDict>)> {
-        let n = field_per_ampere.getattr("shape").ok().and_then(|s| s.get_item(1).ok());
+        let n = field_per_ampere
+            .getattr("shape")
+            .ok()
+            .and_then(|s| s.get_item(1).ok());
         let n: usize = match n {
             Some(v) => v.extract()?,
             None => py
@@ -1231,7 +1229,7 @@ impl PyCoilSystem {
                 sources: &sources,
                 order,
                 centre,
-                rig: rig.as_deref(),
+                rig: rig.map(|r| r.rig()).transpose()?,
                 regularisation,
                 folds,
                 max_current: per(max_current, "max_current")?,
@@ -1239,36 +1237,60 @@ impl PyCoilSystem {
                 name,
             },
         )
+        .map(|(rig, report)| (Self(CoilSystem::default(), Some(rig)), report))
     }
 
     /// `fit_maps` of the maps in the file `path` (`pathfollow.coil_maps.read_maps`: CSV or
     /// NPZ); the same keywords, the model named after the file unless `name` is given.
     #[staticmethod]
-    #[pyo3(signature = (path, **kwargs))]
+    #[pyo3(signature = (
+        path, *, sources=None, order=None, centre=None, rig=None, regularisation=0.0, folds=5,
+        max_current=None, resistance=None, name=None
+    ), text_signature = "(path, *, sources='harmonic', order=None, centre=None, rig=None, \
+        regularisation=0.0, folds=5, max_current=None, resistance=None, name=None)")]
+    #[allow(clippy::too_many_arguments)]
     fn from_maps<'py>(
         py: Python<'py>,
         path: &Bound<'py, PyAny>,
-        kwargs: Option<&Bound<'py, PyDict>>,
+        sources: Option<Bound<'py, PyAny>>,
+        order: Option<usize>,
+        centre: Option<&Bound<'py, PyAny>>,
+        rig: Option<PyRef<'py, Self>>,
+        regularisation: f64,
+        folds: usize,
+        max_current: Option<&Bound<'py, PyAny>>,
+        resistance: Option<&Bound<'py, PyAny>>,
+        name: Option<String>,
     ) -> PyResult<(Self, Bound<'py, PyDict>)> {
         let maps = py
             .import("pathfollow.coil_maps")?
             .getattr("read_maps")?
             .call1((path,))?;
-        let kwargs = match kwargs {
-            Some(k) => k.copy()?,
-            None => PyDict::new(py),
+        let name = match name {
+            Some(name) => name,
+            None => {
+                let os = py.import("os")?;
+                let fspath = os.call_method1("fspath", (path,))?;
+                os.getattr("path")?
+                    .call_method1("basename", (fspath,))?
+                    .str()?
+                    .to_string()
+            }
         };
-        if !kwargs.contains("name")? {
-            let os = py.import("os")?;
-            let base = os.getattr("path")?.call_method1("basename", (os.call_method1("fspath", (path,))?,))?;
-            kwargs.set_item("name", base)?;
-        }
-        let (system, report): (Bound<'py, Self>, Bound<'py, PyDict>) = py
-            .get_type::<Self>()
-            .getattr("fit_maps")?
-            .call((maps.get_item(0)?, maps.get_item(1)?), Some(&kwargs))?
-            .extract()?;
-        Ok((system.get().clone(), report))
+        Self::fit_maps(
+            py,
+            &maps.get_item(0)?,
+            &maps.get_item(1)?,
+            sources,
+            order,
+            centre,
+            rig,
+            regularisation,
+            folds,
+            max_current,
+            resistance,
+            name,
+        )
     }
 
     /// Writes this multipole model in mag_manip's MPEM YAML layout (`pathfollow.mpem.write_mpem`;
@@ -1284,7 +1306,7 @@ impl PyCoilSystem {
                 ),
             ));
         }
-        let state = crate::coil_maps::rig_parameters(py, self)?;
+        let state = self.rig_parameters(py)?;
         py.import("pathfollow.mpem")?
             .getattr("write_mpem")?
             .call1((path, state))?;
@@ -1293,8 +1315,13 @@ impl PyCoilSystem {
 
     /// Writes the field per ampere (T/A) of every channel at `points` (m, shape (P, 3)) to
     /// `path`: CSV or NPZ by its suffix (`pathfollow.coil_maps.write_maps`).
-    fn to_maps(&self, py: Python<'_>, path: &Bound<'_, PyAny>, points: &Bound<'_, PyAny>) -> PyResult<()> {
-        let (points, field) = crate::coil_maps::field_maps(py, self, points)?;
+    fn to_maps(
+        &self,
+        py: Python<'_>,
+        path: &Bound<'_, PyAny>,
+        points: &Bound<'_, PyAny>,
+    ) -> PyResult<()> {
+        let (points, field) = crate::coil_maps::field_maps(py, &self.rig()?, points)?;
         py.import("pathfollow.coil_maps")?
             .getattr("write_maps")?
             .call1((path, points, field))?;
@@ -1307,20 +1334,51 @@ impl PyCoilSystem {
     /// `offset` (each source's `position` (m), `direction`, `a`, `b`).
     #[getter]
     fn rig_parameters<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        crate::coil_maps::rig_parameters(py, self)
+        match &self.1 {
+            Some(rig) => crate::coil_maps::rig_parameters(py, rig),
+            None => {
+                let d = PyDict::new(py);
+                d.set_item("kind", "helmholtz")?;
+                d.set_item("parameters", self.parameters(py)?)?;
+                Ok(d)
+            }
+        }
     }
 
     /// The CoilSystem of `rig_parameters`, exactly.
     #[staticmethod]
     fn from_rig_parameters(parameters: &Bound<'_, PyAny>) -> PyResult<Self> {
-        crate::coil_maps::from_rig_parameters(parameters)
+        let kind: String = parameters.get_item("kind")?.extract()?;
+        match kind.as_str() {
+            "helmholtz" => Ok(parameters
+                .py()
+                .get_type::<Self>()
+                .call(
+                    (),
+                    Some(&parameters.get_item("parameters")?.cast_into::<PyDict>()?),
+                )?
+                .cast_into::<Self>()?
+                .get()
+                .clone()),
+            "windings" | "mpem" => Ok(Self(
+                CoilSystem::default(),
+                Some(crate::coil_maps::from_rig_parameters(parameters, &kind)?),
+            )),
+            other => Err(input_error(
+                "coil system kind",
+                format!("unknown coil system kind '{other}' (helmholtz, windings or mpem)"),
+            )),
+        }
     }
 
     /// Pickling, every kind: `from_rig_parameters(rig_parameters)`.
-    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, PyDict>,))> {
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, PyDict>,))> {
         Ok((
             py.get_type::<Self>().getattr("from_rig_parameters")?,
-            (crate::coil_maps::rig_parameters(py, self)?,),
+            (self.rig_parameters(py)?,),
         ))
     }
 
