@@ -413,12 +413,15 @@ pub(crate) fn fit_maps<'py>(
     Ok((rig, report_dict(py, &fit.report)?))
 }
 
+/// Points (m, (P, 3)) and the field per ampere (T/A, (P, N, 3)) there.
+pub(crate) type Maps<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray3<f64>>);
+
 /// The field per ampere (T/A), shape (P, N, 3), of `rig` at `points` (m, shape (P, 3)).
 pub(crate) fn field_maps<'py>(
     py: Python<'py>,
     rig: &RigModel,
     points: &Bound<'py, PyAny>,
-) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray3<f64>>)> {
+) -> PyResult<Maps<'py>> {
     let np = py.import("numpy")?;
     let array = np.call_method1("asarray", (points, "float64"))?;
     let points: PyReadonlyArray2<'py, f64> = array.extract().map_err(|_| {
