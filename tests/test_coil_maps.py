@@ -222,3 +222,39 @@ def test_unknown_suffixes_and_shapes_are_input_errors(tmp_path: Path) -> None:
     (tmp_path / "junk.npz").write_bytes(b"not a zip")
     with pytest.raises(InputError, match="junk.npz"):
         read_maps(tmp_path / "junk.npz")
+
+
+def test_the_held_out_residual_is_the_prediction_error_of_the_other_folds() -> None:
+    """The report's held-out RMS against fits to each fold's complement (folds=0) predicting
+    the fold's points through actuation_matrix."""
+    rig = pf.CoilSystem.eight_coil()
+    points = _grid(5)
+    field = np.stack([rig.actuation_matrix(p)[:3].T for p in points])
+    _, report = pf.CoilSystem.fit_maps(points, field, order=3, folds=3)
+    squared = np.zeros(8)
+    for fold in range(3):
+        out = np.arange(len(points)) % 3 == fold
+        model, _ = pf.CoilSystem.fit_maps(points[~out], field[~out], order=3, folds=0,
+                                          centre=np.zeros(3))
+        for p, b in zip(points[out], field[out]):
+            squared += np.sum((model.actuation_matrix(p)[:3].T - b) ** 2, axis=1)
+    held_out = np.sqrt(squared / len(points))
+    for k, c in enumerate(report["channels"]):
+        assert c["held_out_rms"] == pytest.approx(held_out[k], rel=1e-9)
+        assert c["held_out_rms"] > c["rms_residual"]
+
+
+def test_the_guides_maps_example_runs(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The maps example of docs/guide/lab-runtime.md, on the eight-coil rig's exported maps."""
+    import re
+
+    pytest.importorskip("yaml")
+    guide = (Path(__file__).resolve().parents[1] / "docs" / "guide" / "lab-runtime.md").read_text()
+    (block,) = re.findall(r"```py\n(.*?)```", guide, flags=re.S)
+    monkeypatch.chdir(tmp_path)
+    pf.CoilSystem.eight_coil().to_maps("maps.csv", _grid(5))
+    namespace: dict[str, object] = {"pf": pf, "print": lambda *_: None}
+    exec(compile(block, "docs/guide/lab-runtime.md", "exec"), namespace)
+    rig = namespace["rig"]
+    assert isinstance(rig, pf.CoilSystem) and rig.channels == 8
+    assert pf.CoilSystem.from_mpem("rig.yaml") == rig
