@@ -6,11 +6,12 @@
 //! expansion, orders); the MPEM field of [`super::mpem`] is linear in their coefficients,
 //! `b_k(p) = sum_j c_j phi_j(p)` with `phi_j` the field of a unit coefficient, so the fit is,
 //! per channel, the least-squares solution of the `3P` equations `Phi c = b`. It is solved by
-//! the singular value decomposition of `Phi` with unit-norm columns (the orders' scales differ
-//! by decades), optionally Tikhonov-regularised: `min |Phi c - b|^2 + lambda s_max^2 |c|^2` in
-//! those scaled coefficients, `lambda` relative to the largest singular value `s_max` squared.
-//! Without regularisation a design whose singular values span more than `1e12` is refused
-//! (degenerate geometry: sources that coincide or axes that repeat, too few distinct points).
+//! Householder QR of `Phi` with unit-norm columns (the orders' scales differ by decades),
+//! optionally Tikhonov-regularised: `min |Phi c - b|^2 + lambda s_max^2 |c|^2` in those scaled
+//! coefficients, `lambda` relative to the largest singular value `s_max` squared (QR of `Phi`
+//! stacked on `sqrt(lambda) s_max I`). Without regularisation a design whose singular values
+//! span more than `1e12` is refused (degenerate geometry: sources that coincide or axes that
+//! repeat, too few distinct points).
 //!
 //! Source sets:
 //! - [`harmonic_sources`]: no geometry needed. The field inside a ball free of currents is the
@@ -302,7 +303,7 @@ fn design(points: &[Vector3], sources: &[(SourceSpec, Vector3)]) -> Result<DMatr
 }
 
 /// The least-squares coefficients of `phi c = b` (columns scaled to unit norm, Tikhonov
-/// `lambda`), and the scaled design's condition number.
+/// `lambda`, Householder QR), and the scaled design's condition number.
 fn solve(phi: &DMatrix<f64>, b: &DVector<f64>, lambda: f64) -> Result<(DVector<f64>, f64), Error> {
     let norms: Vec<f64> = phi.column_iter().map(|c| c.norm()).collect();
     if norms.iter().any(|&n| !(n > 0.0)) {
@@ -316,13 +317,7 @@ fn solve(phi: &DMatrix<f64>, b: &DVector<f64>, lambda: f64) -> Result<(DVector<f
     for (mut column, n) in scaled.column_iter_mut().zip(&norms) {
         column /= *n;
     }
-    let svd = scaled.svd(true, true);
-    let (Some(u), Some(v_t)) = (&svd.u, &svd.v_t) else {
-        return Err(Error::NoConvergence {
-            what: "singular value decomposition of the multipole fit",
-        });
-    };
-    let s = &svd.singular_values;
+    let s = scaled.singular_values();
     let largest = s.max();
     let smallest = s.min();
     let condition = largest / smallest;
@@ -335,19 +330,32 @@ fn solve(phi: &DMatrix<f64>, b: &DVector<f64>, lambda: f64) -> Result<(DVector<f
                        regularise)",
         });
     }
-    let mu = lambda * largest * largest;
-    let projected = u.transpose() * b;
-    let filtered = DVector::from_iterator(
-        s.len(),
-        s.iter().zip(projected.iter()).map(|(&si, &pi)| {
-            if si > 0.0 {
-                si * pi / (si * si + mu)
-            } else {
-                0.0
-            }
-        }),
-    );
-    let mut c = v_t.transpose() * filtered;
+    // The solution by Householder QR (backward stable) of the design stacked on
+    // `sqrt(mu) I` (Tikhonov); the singular values only judge the conditioning.
+    let (rows, columns) = scaled.shape();
+    let root_mu = math::sqrt(lambda) * largest;
+    let (design, rhs) = if root_mu > 0.0 {
+        let mut stacked = DMatrix::zeros(rows + columns, columns);
+        stacked.rows_mut(0, rows).copy_from(&scaled);
+        for j in 0..columns {
+            stacked[(rows + j, j)] = root_mu;
+        }
+        let mut rhs = DVector::zeros(rows + columns);
+        rhs.rows_mut(0, rows).copy_from(b);
+        (stacked, rhs)
+    } else {
+        (scaled, b.clone())
+    };
+    let qr = design.qr();
+    let projected = qr.q().transpose() * rhs;
+    let mut c = qr
+        .r()
+        .solve_upper_triangular(&projected)
+        .ok_or(Error::OutOfRange {
+            name: "smallest / largest singular value of the multipole fit",
+            value: 0.0,
+            expected: "> 0 (a singular design: regularise)",
+        })?;
     for (ci, n) in c.iter_mut().zip(&norms) {
         *ci /= *n;
     }
