@@ -158,7 +158,7 @@ fn the_eight_coil_rig_fits_within_its_reported_residual_and_keeps_its_gradient()
     let report = &fit.report;
     println!("{}", report.to_text());
     for c in &report.channels {
-        assert!(c.relative_rms() < 1e-3, "{}", report.to_text());
+        assert!(c.relative_rms() < 1e-5, "{}", report.to_text());
         assert!(c.relative_held_out().unwrap() < 3.0 * c.relative_rms().max(1e-6));
     }
     // Between the grid's points and for the gradient (not fitted), relative to the channel's
@@ -195,11 +195,11 @@ fn the_eight_coil_rig_fits_within_its_reported_residual_and_keeps_its_gradient()
     let (field_error, gradient_error) = between(&fit.model);
     println!("interior: between points field {field_error:.3e}, gradient {gradient_error:.3e}");
     assert!(
-        field_error < 1e-3 && gradient_error < 2e-2,
+        field_error < 2e-5 && gradient_error < 1e-3,
         "{field_error} {gradient_error}"
     );
-    // The exterior series (a dipole and higher orders at each winding's centre) does as well
-    // with fewer coefficients (its coefficients fall fast: the winding is axisymmetric).
+    // The exterior series (a dipole and higher orders at each winding's centre) comes close
+    // with 6 coefficients a coil instead of 16.
     let dipoles = rig_sources(&rig, &Vector3::zeros(), 6, Expansion::Exterior);
     let exterior = fit_mpem("dipoles", &points, &field, &dipoles, FitOptions::default()).unwrap();
     println!("{}", exterior.report.to_text());
