@@ -61,11 +61,17 @@ fn main() {
     // In the build script rather than in rustflags: `make embedded` sets RUSTFLAGS for the M7's
     // target-cpu, which would replace a config's rustflags.
     println!("cargo:rustc-link-arg-bins=-Tlink.x");
-    if let Err(e) = soft_double(&out) {
-        println!("cargo:warning=pathfollow-firmware needs libgcc's soft double arithmetic: {e}");
-        std::process::exit(1);
+    // A double-precision FPU (the M7's `-C target-cpu=cortex-m7`: rustc's `vfp2`, or `fp64`)
+    // computes in hardware what libgcc would emulate.
+    let features = env::var("CARGO_CFG_TARGET_FEATURE").unwrap_or_default();
+    let double_fpu = features.split(',').any(|f| f == "vfp2" || f == "fp64");
+    if !double_fpu {
+        if let Err(e) = soft_double(&out) {
+            println!("cargo:warning=pathfollow-firmware needs libgcc's soft double arithmetic: {e}");
+            std::process::exit(1);
+        }
+        println!("cargo:rustc-link-lib=static=softdouble");
     }
-    println!("cargo:rustc-link-lib=static=softdouble");
     println!("cargo:rerun-if-changed=memory.x");
     println!("cargo:rerun-if-changed=build.rs");
 }
