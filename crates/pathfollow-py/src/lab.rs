@@ -7,8 +7,8 @@ use std::time::Instant;
 
 use numpy::{PyArray1, PyArrayMethods};
 use pathfollow_core::lab::{
-    Cause, Clock, CoilDriver, CoilLoop, CoilSample, Event, Granted, LoopReport, LoopSettings,
-    Realtime, Request, ThreadedDriver, TimingSummary, Watchdog,
+    Cause, Clock, CoilDriver, CoilLoop, CoilSample, Currents, Event, Granted, LoopReport,
+    LoopSettings, Realtime, Request, ThreadedDriver, TimingSummary, Watchdog,
 };
 use pathfollow_core::{Error, Vector3};
 use pyo3::prelude::*;
@@ -31,6 +31,10 @@ fn call(py: Python<'_>, driver: &Py<PyAny>, request: Request) -> Result<(), Erro
     let driver = driver.bind(py);
     let (method, result) = match request {
         Request::Apply(c) => ("apply", driver.call_method1("apply", (array3(py, &c),))),
+        Request::ApplyChannels(c) => (
+            "apply",
+            driver.call_method1("apply", (PyArray1::from_slice(py, c.as_slice()),)),
+        ),
         Request::Zero => ("zero", driver.call_method0("zero")),
     };
     result.map(drop).map_err(|e| Error::Device {
@@ -41,6 +45,9 @@ fn call(py: Python<'_>, driver: &Py<PyAny>, request: Request) -> Result<(), Erro
 impl CoilDriver for PythonDriver {
     fn apply(&mut self, currents: &Vector3) -> Result<(), Error> {
         Python::attach(|py| call(py, &self.0, Request::Apply(*currents)))
+    }
+    fn apply_channels(&mut self, currents: &Currents) -> Result<(), Error> {
+        Python::attach(|py| call(py, &self.0, Request::ApplyChannels(*currents)))
     }
     fn zero(&mut self) -> Result<(), Error> {
         Python::attach(|py| call(py, &self.0, Request::Zero))
@@ -102,6 +109,7 @@ fn report_dict<'py>(py: Python<'py>, r: &LoopReport) -> PyResult<Bound<'py, PyDi
     d.set_item("ticks", r.ticks)?;
     d.set_item("missed", r.missed)?;
     d.set_item("saturated", r.saturated)?;
+    d.set_item("max_direction_error", r.max_direction_error)?;
     d.set_item("commands", r.commands)?;
     d.set_item("jitter", timing_dict(py, &r.jitter)?)?;
     d.set_item("period", timing_dict(py, &r.period)?)?;
@@ -124,7 +132,11 @@ fn report_dict<'py>(py: Python<'py>, r: &LoopReport) -> PyResult<Bound<'py, PyDi
     Ok(d)
 }
 
-fn samples_dict<'py>(py: Python<'py>, samples: &[CoilSample]) -> PyResult<Bound<'py, PyDict>> {
+fn samples_dict<'py>(
+    py: Python<'py>,
+    samples: &[CoilSample],
+    channels: usize,
+) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     let time: Vec<f64> = samples.iter().map(|s| s.time).collect();
     let rows = |f: &dyn Fn(&CoilSample) -> [f64; 3]| -> PyResult<Bound<'py, PyAny>> {
@@ -135,9 +147,27 @@ fn samples_dict<'py>(py: Python<'py>, samples: &[CoilSample]) -> PyResult<Bound<
     };
     d.set_item("time", PyArray1::from_vec(py, time))?;
     d.set_item("field", rows(&|s| [s.field.x, s.field.y, s.field.z])?)?;
+    // One current per channel: the pairs' three, or the rig's.
+    let currents: Vec<f64> = samples
+        .iter()
+        .flat_map(|s| {
+            let mut row = [0.0; pathfollow_core::coils::rig::MAX_CHANNELS];
+            let c = s.channel_currents.as_slice();
+            row[..c.len().min(channels)].copy_from_slice(&c[..c.len().min(channels)]);
+            row.into_iter().take(channels)
+        })
+        .collect();
     d.set_item(
         "currents",
-        rows(&|s| [s.currents.x, s.currents.y, s.currents.z])?,
+        PyArray1::from_vec(py, currents).reshape([samples.len(), channels])?,
+    )?;
+    let given_up: Vec<bool> = samples
+        .iter()
+        .flat_map(|s| [s.given_up.magnitude, s.given_up.gradient])
+        .collect();
+    d.set_item(
+        "given_up",
+        PyArray1::from_vec(py, given_up).reshape([samples.len(), 2])?,
     )?;
     let saturated: Vec<bool> = samples.iter().flat_map(|s| s.saturated).collect();
     d.set_item(
@@ -154,7 +184,10 @@ fn samples_dict<'py>(py: Python<'py>, samples: &[CoilSample]) -> PyResult<Bound<
 /// newest currents at every tick; one that completes no call for `max_missed` periods (it is
 /// stuck, or other Python code holds the GIL) stops the run, and its first call after that is
 /// `zero()`. `system` is the coils' model (field per ampere, the drivers'
-/// limits), `frequency` (Hz) the field's, for the voltage limits. Times are seconds of the
+/// limits), `frequency` (Hz) the field's, for the voltage limits; an N-coil rig
+/// (`CoilSystem.eight_coil()`, `CoilSystem.from_mpem(path)`) has each tick allocate the field
+/// over its channels within their limits and hand the driver one current per channel (a
+/// `VirtualLab` of a rig's experiment, or a Python driver; the network senders carry three). Times are seconds of the
 /// camera's clock: `clock_offset` is the camera's time now (a `VirtualLab` driver brings its
 /// own clock). Watchdog keywords as in `pathfollow.lab.Watchdog` (s, counts). With a
 /// `calibration` (`CoilCalibration`, or a position-dependent `CoilCalibrationGrid`) the
@@ -167,6 +200,7 @@ fn samples_dict<'py>(py: Python<'py>, samples: &[CoilSample]) -> PyResult<Bound<
 pub struct PyCoilLoop {
     inner: Mutex<CoilLoop>,
     arrival: Mutex<Option<Instant>>,
+    channels: usize,
 }
 
 fn poisoned<T>(_: T) -> PyErr {
@@ -210,9 +244,17 @@ impl PyCoilLoop {
         spin: f64,
         stop_timeout: f64,
     ) -> PyResult<Self> {
+        let (coils, rig) = match &system.get().1 {
+            Some(rig) => (
+                pathfollow_core::coils::CoilSystem::default(),
+                Some(rig.clone()),
+            ),
+            None => (system.get().0, None),
+        };
         let settings = LoopSettings {
             rate,
-            coils: *system.get().helmholtz("the coil loop")?,
+            coils,
+            rig,
             frequency,
             watchdog: Watchdog {
                 pose_timeout,
@@ -245,10 +287,22 @@ impl PyCoilLoop {
                 "calibration must be a CoilCalibration, a CoilCalibrationGrid or None".to_owned(),
             ));
         }
+        let channels = settings.channels();
         let inner = if let Ok(lab) = driver.cast::<PyVirtualLab>() {
             let lab = lab.get().lab.clone();
             let clock = lab.clock().clone();
             py.detach(|| CoilLoop::start(lab.coils(), settings, clock))
+        } else if channels != 3
+            && (driver.cast::<PyUdpCurrentSender>().is_ok()
+                || driver.cast::<PyTcpCurrentSender>().is_ok())
+        {
+            return Err(input_error(
+                "driver",
+                format!(
+                    "the network current senders carry the three Helmholtz pairs' currents, \
+                     not {channels} channels: drive this rig with a Python driver"
+                ),
+            ));
         } else if let Ok(sender) = driver.cast::<PyUdpCurrentSender>() {
             let sender = sender.get().sender.clone();
             CoilLoop::start(sender, settings, Clock::starting_now(clock_offset))
@@ -283,6 +337,7 @@ impl PyCoilLoop {
         Ok(Self {
             inner: Mutex::new(inner),
             arrival: Mutex::new(None),
+            channels,
         })
     }
 
@@ -357,6 +412,12 @@ impl PyCoilLoop {
         self.with(|l| l.running())
     }
 
+    /// The number of currents each tick hands the driver: the rig's channels, or 3.
+    #[getter]
+    fn channels(&self) -> usize {
+        self.channels
+    }
+
     /// The watchdog's `max_failures`.
     #[getter]
     fn max_failures(&self) -> PyResult<u32> {
@@ -378,10 +439,12 @@ impl PyCoilLoop {
     }
 
     /// The samples kept since the last call (one per `sample_period`): `time` (s), `field`
-    /// (T, (N, 3)), `currents` (A, (N, 3)), `saturated` (bool, (N, 3)).
+    /// (T, (N, 3)), `currents` (A, (N, channels): the pairs' 3 or the rig's), `saturated`
+    /// (bool, (N, 3)), `given_up` (bool, (N, 2): the rig's allocation gave up magnitude,
+    /// gradient).
     fn drain_samples<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let samples = self.with(|l| l.drain_samples())?;
-        samples_dict(py, &samples)
+        samples_dict(py, &samples, self.channels)
     }
 
     /// The watchdog events since the last call: dicts with `time` (s), `cause`, `action`

@@ -4,13 +4,13 @@
 use std::time::Duration;
 
 use numpy::PyArray1;
-use pathfollow_core::lab::{Faults, LabCounters, VirtualLab, VirtualLabSettings};
-use pathfollow_core::{Error, Vector3};
+use pathfollow_core::Error;
+use pathfollow_core::lab::{Currents, Faults, LabCounters, VirtualLab, VirtualLabSettings};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::control::PyPose;
-use crate::convert::{array3, vector3};
+use crate::convert::{array3, floats};
 use crate::errors::{IntoPyResult, to_py};
 use crate::physics::{PyCoilSystem, PyStereoCamera};
 use crate::sim::PyExperiment;
@@ -110,15 +110,23 @@ impl PyVirtualLab {
         self.lab.clock().now()
     }
 
-    /// Sets the coil currents (A, x, y, z).
+    /// Sets the coil currents (A): the pairs' x, y, z, or one per channel of the experiment's
+    /// N-coil rig (`channels` of them).
     fn apply(&self, py: Python<'_>, currents: &Bound<'_, PyAny>) -> PyResult<()> {
-        let currents = vector3(currents, "currents")?;
-        py.detach(|| self.lab.apply(&currents)).py()
+        let currents = Currents::from_slice(&floats(currents, "currents")?).py()?;
+        py.detach(|| self.lab.apply_channels(&currents)).py()
     }
 
     /// Sets every current to zero.
     fn zero(&self, py: Python<'_>) -> PyResult<()> {
-        py.detach(|| self.lab.apply(&Vector3::zeros())).py()
+        let zeros = Currents::zeros(self.lab.channels());
+        py.detach(|| self.lab.apply_channels(&zeros)).py()
+    }
+
+    /// The number of currents `apply` takes: the rig's channels, or 3 (the pairs).
+    #[getter]
+    fn channels(&self) -> usize {
+        self.lab.channels()
     }
 
     /// Advances the physics to the clock's time now.
@@ -126,10 +134,11 @@ impl PyVirtualLab {
         py.detach(|| self.lab.advance()).py()
     }
 
-    /// The coils' model: field per ampere and the drivers' limits.
+    /// The coils' model: field per ampere and the drivers' limits (the experiment's N-coil rig
+    /// when it drives one).
     #[getter]
     fn system(&self) -> PyCoilSystem {
-        PyCoilSystem::pairs(self.lab.coil_system())
+        PyCoilSystem(self.lab.coil_system(), self.lab.rig())
     }
 
     /// The camera (rate, latency, noise; the experiment's seed).
@@ -150,9 +159,9 @@ impl PyVirtualLab {
         self.lab.time()
     }
 
-    /// The currents (A) flowing now (zero after the driver's timeout).
+    /// The currents (A) flowing now, one per channel (zero after the driver's timeout).
     fn measured_currents<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        array3(py, &self.lab.currents())
+        PyArray1::from_slice(py, self.lab.channel_currents().as_slice())
     }
 
     /// The field (T, world) at the swimmer now.

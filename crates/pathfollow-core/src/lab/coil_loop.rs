@@ -2,10 +2,14 @@
 
 use super::clock::Clock;
 use super::device_error;
-use super::devices::CoilDriver;
+use super::devices::{CoilDriver, Currents};
 use super::realtime::{self, Granted, Realtime, Sleeper};
 use super::timing::{Ring, Samples, TimingSummary};
-use crate::coils::{CalibrationGrid, CoilCalibration, CoilSystem, DriverLimits};
+use crate::coils::rig::MAX_CHANNELS;
+use crate::coils::{
+    ActuationMatrix, Allocation, CalibrationGrid, Channel, CoilCalibration, CoilSystem,
+    DriverLimits, GivenUp, GradientDemand, RigModel, allocation::allocate_valid,
+};
 use crate::error::{non_negative, positive};
 use crate::field::FieldCommand;
 use crate::swimmer::Matrix3;
@@ -196,6 +200,14 @@ pub struct LoopSettings {
     /// still in the driver's `apply` or `zero` then is left behind and `stop` is an error
     /// saying that the coils may be energised. Default 1 s.
     pub stop_timeout: f64,
+    /// An N-coil rig driven in place of the three pairs of `coils` (`None`, the default: the
+    /// pairs). Each tick then allocates the sampled field over the rig's channels within their
+    /// current limits ([`crate::coils::allocate`], free gradient, no power limit) with the
+    /// rig's field per ampere at the last measured position, hands the driver one current per
+    /// channel ([`CoilDriver::apply_channels`]) and reports what the allocation gave up
+    /// ([`CoilSample::given_up`]). The rig's channels carry no inductance or voltage: the
+    /// watchdog's ramp takes [`Watchdog::ramp_time`]. Not with a `calibration`.
+    pub rig: Option<RigModel>,
 }
 
 impl LoopSettings {
@@ -211,13 +223,31 @@ impl LoopSettings {
             sample_period: 0.01,
             realtime: Realtime::default(),
             stop_timeout: 1.0,
+            rig: None,
         }
+    }
+
+    /// [`LoopSettings::new`] for the N-coil rig `rig` (its channels' limits; `coils` keeps the
+    /// default pairs, unused).
+    pub fn for_rig(rig: RigModel, frequency: f64) -> Self {
+        Self {
+            rig: Some(rig),
+            ..Self::new(CoilSystem::default(), frequency)
+        }
+    }
+
+    /// The number of currents each tick hands the driver: the rig's channels, or 3.
+    pub fn channels(&self) -> usize {
+        self.rig.as_ref().map_or(3, |r| r.channels().len())
     }
 
     /// The longest time (s) [`CoilLoop::stop`] waits for the coil thread: the longest ramp
     /// (`ramp_time`, or a pair's `max_current` at its slew limit `max_voltage / inductance`)
     /// plus `stop_timeout`.
     pub fn stop_bound(&self) -> f64 {
+        if self.rig.is_some() {
+            return self.watchdog.ramp_time + self.stop_timeout;
+        }
         let slew = slew_limits(&self.coils);
         let longest_ramp = (0..3)
             .map(|k| self.coils.pairs[k].max_current / slew[k])
@@ -245,6 +275,27 @@ impl LoopSettings {
         for node in self.calibration_grid.iter().flat_map(|g| &g.nodes) {
             node.inverse_gain()?;
         }
+        if let Some(rig) = &self.rig {
+            if self.calibration.is_some() || self.calibration_grid.is_some() {
+                return Err(Error::Conflict {
+                    setting: "a coil calibration (CoilCalibration, CoilCalibrationGrid)",
+                    reason: "is a 3x3 model of the Helmholtz pairs, not of an N-coil rig: \
+                             give the rig's own model (a fitted MPEM calibration) instead",
+                });
+            }
+            let channels = rig.channels();
+            if channels.is_empty() || channels.len() > MAX_CHANNELS {
+                return Err(Error::OutOfRange {
+                    name: "number of coil channels",
+                    value: channels.len() as f64,
+                    expected: "1 to 16",
+                });
+            }
+            for c in channels {
+                c.validate()?;
+            }
+            rig_matrix(rig, &Vector3::zeros())?;
+        }
         non_negative("coil sample period (s)", self.sample_period)?;
         positive("coil loop stop timeout (s)", self.stop_timeout)?;
         non_negative("coil loop spin (s)", self.realtime.spin)?;
@@ -266,10 +317,16 @@ pub struct CoilSample {
     pub time: f64,
     /// The field (T, world) asked of the coils: the command sampled at `time`, or zero.
     pub field: Vector3,
-    /// The currents (A) sent to the driver.
+    /// The currents (A) sent to the three pairs' driver (zero with a rig: see
+    /// [`CoilSample::channel_currents`]).
     pub currents: Vector3,
-    /// Which driver hit a limit (current or voltage).
+    /// Which driver hit a limit (current or voltage); with a rig, all three when the
+    /// allocation scaled the field down.
     pub saturated: [bool; 3],
+    /// The currents (A) sent to the driver, one per channel (the pairs' three, or the rig's).
+    pub channel_currents: Currents,
+    /// What the rig's allocation gave up (nothing for the pairs: see `saturated`).
+    pub given_up: GivenUp,
 }
 
 /// The loop's state now, for a status line.
@@ -296,8 +353,12 @@ pub struct LoopReport {
     pub ticks: u64,
     /// Deadlines missed: a tick that started `k` periods late missed `k`.
     pub missed: u64,
-    /// Ticks at which a driver limit scaled the field.
+    /// Ticks at which a driver limit scaled the field (with a rig: the allocation gave up
+    /// magnitude).
     pub saturated: u64,
+    /// With a rig, the largest angle (rad) between the field the allocated currents make at
+    /// the measured position and the one sampled from the command, over the run.
+    pub max_direction_error: f64,
     /// Commands received.
     pub commands: u64,
     /// Lateness (s) of each tick behind its deadline: the jitter.
@@ -331,6 +392,8 @@ struct Held {
     command: FieldCommand,
     inverse: Matrix3,
     offset: Vector3,
+    /// With a rig: its field per ampere at the measured position (the offset is `offset`).
+    rig: Option<ActuationMatrix>,
     capture: f64,
     arrival: Instant,
     applied: bool,
@@ -396,6 +459,9 @@ pub struct CoilLoop {
     watchdog: Watchdog,
     stop_bound: Duration,
     report: Option<Result<LoopReport, Error>>,
+    /// The rig and its field per ampere and offset (T) at the workspace centre (the world
+    /// origin), for a position that is not finite or where the model fails.
+    rig: Option<(RigModel, ActuationMatrix, Vector3)>,
 }
 
 impl CoilLoop {
@@ -407,6 +473,13 @@ impl CoilLoop {
         clock: Clock,
     ) -> Result<Self, Error> {
         settings.validate()?;
+        let rig = match &settings.rig {
+            Some(r) => {
+                let (matrix, offset) = rig_matrix(r, &Vector3::zeros())?;
+                Some((r.clone(), matrix, offset))
+            }
+            None => None,
+        };
         let stop_bound = Duration::from_secs_f64(settings.stop_bound().min(1e6));
         let shared = Arc::new(Shared {
             inputs: Mutex::new(Inputs::default()),
@@ -458,6 +531,7 @@ impl CoilLoop {
             watchdog,
             stop_bound,
             report: None,
+            rig,
         })
     }
 
@@ -483,7 +557,8 @@ impl CoilLoop {
     /// are computed with the calibration when the settings have one, else with the grid
     /// calibration interpolated at `position`, else with the inverse field-per-ampere matrix
     /// of the coil model at `position` (the centre's when that is singular or the position is
-    /// not finite).
+    /// not finite). With a rig ([`LoopSettings::rig`]), its field per ampere and offset at
+    /// `position` (the centre's when the position is not finite or the model fails there).
     pub fn command(
         &self,
         command: &FieldCommand,
@@ -493,7 +568,16 @@ impl CoilLoop {
     ) {
         let centre =
             || Matrix3::from_diagonal(&self.coils.centre_field_per_ampere().map(|k| 1.0 / k));
+        let rig = self.rig.as_ref().map(|(model, matrix, offset)| {
+            position
+                .iter()
+                .all(|v| v.is_finite())
+                .then(|| rig_matrix(model, position).ok())
+                .flatten()
+                .unwrap_or((*matrix, *offset))
+        });
         let (inverse, offset) = match (&self.calibration, &self.calibration_grid) {
+            _ if rig.is_some() => (Matrix3::identity(), rig.map_or(Vector3::zeros(), |r| r.1)),
             (Some(c), _) => (c.inverse_gain().unwrap_or_else(|_| centre()), c.offset),
             (None, Some(grid)) if position.iter().all(|v| v.is_finite()) => {
                 let (gain, offset) = grid.at(position);
@@ -506,6 +590,7 @@ impl CoilLoop {
             command: *command,
             inverse,
             offset,
+            rig: rig.map(|r| r.0),
             capture,
             arrival,
             applied: false,
@@ -597,7 +682,7 @@ enum Mode {
     Active,
     /// Ramping from `from` (A) over `duration` (s) from `start`.
     Ramping {
-        from: Vector3,
+        from: Currents,
         start: Instant,
         duration: f64,
         cause: Cause,
@@ -710,6 +795,8 @@ fn run<D: CoilDriver>(
         field: Vector3::zeros(),
         currents: Vector3::zeros(),
         saturated: [false; 3],
+        channel_currents: Currents::zeros(settings.channels()),
+        given_up: GivenUp::default(),
     });
     if report.zeroed
         && !report
@@ -754,10 +841,41 @@ fn slew_limits(coils: &CoilSystem) -> [f64; 3] {
     })
 }
 
-fn ramp_duration(from: &Vector3, slew: &[f64; 3], minimum: f64) -> f64 {
-    (0..3)
-        .map(|k| math::abs(from[k]) / slew[k])
+/// The ramp's duration (s) from `from` (A): the longest `|I_k| / slew_k` (A/s; infinite for a
+/// channel without a slew limit), at least `minimum` (s).
+fn ramp_duration(from: &Currents, slew: &[f64; MAX_CHANNELS], minimum: f64) -> f64 {
+    from.as_slice()
+        .iter()
+        .zip(slew)
+        .map(|(i, s)| math::abs(*i) / s)
         .fold(minimum, f64::max)
+}
+
+/// A rig's field-per-ampere columns (T/A) and offset field (T) at `point` (m).
+fn rig_matrix(rig: &RigModel, point: &Vector3) -> Result<(ActuationMatrix, Vector3), Error> {
+    let matrix = rig_field_matrix(rig, point)?;
+    let offset = rig.offset(point)?;
+    Ok((matrix, Vector3::new(offset[0], offset[1], offset[2])))
+}
+
+/// A rig's field-per-ampere columns (T/A) at `point` (m), without the gradient.
+pub(super) fn rig_field_matrix(rig: &RigModel, point: &Vector3) -> Result<ActuationMatrix, Error> {
+    match rig {
+        RigModel::Windings(r) => r.field_matrix(point),
+        RigModel::Multipole(m, _) => m.field_matrix(point),
+    }
+}
+
+/// What one tick asks of the coils.
+#[derive(Clone, Copy, Debug)]
+struct Tick {
+    /// The field (T) the currents make at the target (the command's, scaled by the limits).
+    field: Vector3,
+    currents: Currents,
+    saturated: [bool; 3],
+    limited: bool,
+    given_up: GivenUp,
+    direction_error: f64,
 }
 
 fn record(local: &mut Local, report: &mut LoopReport, event: Event) {
@@ -802,13 +920,27 @@ fn tick_loop<D: CoilDriver>(
     let pose_timeout = Duration::from_secs_f64(watchdog.pose_timeout);
     let lost_after = Duration::from_secs_f64(watchdog.lost_after);
     let limits: DriverLimits = settings.coils.limits(settings.frequency);
-    let slew = slew_limits(&settings.coils);
+    let channels = settings.channels();
+    let mut slew = [f64::INFINITY; MAX_CHANNELS];
+    if settings.rig.is_none() {
+        slew[..3].copy_from_slice(&slew_limits(&settings.coils));
+    }
+    let mut rig_channels = [Channel {
+        max_current: 0.0,
+        resistance: 1.0,
+    }; MAX_CHANNELS];
+    if let Some(rig) = &settings.rig {
+        rig_channels[..channels].copy_from_slice(rig.channels());
+    }
+    let rig_channels = &rig_channels[..channels];
+    let drives_rig = settings.rig.is_some();
     let sleeper = Sleeper::new(settings.realtime.spin);
     let start = Instant::now();
     let mut tick: u64 = 0;
     let mut epoch = start;
     let mut mode = Mode::Idle;
-    let mut currents = Vector3::zeros();
+    let zeros = Currents::zeros(channels);
+    let mut currents = zeros;
     let mut previous: Option<Instant> = None;
     let mut late_streak: u32 = 0;
     let mut next_sample = clock.at(start);
@@ -910,16 +1042,43 @@ fn tick_loop<D: CoilDriver>(
 
         let command = match (mode, held) {
             (Mode::Active, Some(h)) => {
-                let command = tick_currents(&h.command, &h.inverse, &h.offset, &limits, t);
+                let command = match &h.rig {
+                    Some(matrix) => {
+                        let a = tick_channels(&h.command, matrix, &h.offset, rig_channels, t);
+                        let limited = a.given_up.magnitude;
+                        Tick {
+                            field: a.field + h.offset,
+                            currents: Currents::from_allocation(&a),
+                            saturated: [limited; 3],
+                            limited: a.given_up.any(),
+                            given_up: a.given_up,
+                            direction_error: a.field_direction_error,
+                        }
+                    }
+                    None => {
+                        let c = tick_currents(&h.command, &h.inverse, &h.offset, &limits, t);
+                        Tick {
+                            field: c.field,
+                            currents: Currents::pairs(&c.currents),
+                            saturated: [0, 1, 2]
+                                .map(|k| c.saturation.current[k] || c.saturation.voltage[k]),
+                            limited: c.saturation.any(),
+                            given_up: GivenUp::default(),
+                            direction_error: 0.0,
+                        }
+                    }
+                };
                 if first_use {
                     timing
                         .command_latency
                         .push(now.saturating_duration_since(h.arrival).as_secs_f64());
                     timing.capture_latency.push(t - h.capture);
                 }
-                if command.saturation.any() {
+                if command.limited {
                     report.saturated += 1;
                 }
+                report.max_direction_error =
+                    report.max_direction_error.max(command.direction_error);
                 Some(command)
             }
             _ => None,
@@ -941,11 +1100,16 @@ fn tick_loop<D: CoilDriver>(
                 } else {
                     0.0
                 };
-                from * remaining
+                from.scaled(remaining)
             }
-            _ => Vector3::zeros(),
+            _ => zeros,
         };
-        if let Err(e) = driver.apply(&currents) {
+        let applied = if drives_rig {
+            driver.apply_channels(&currents)
+        } else {
+            driver.apply(&currents.to_vector3())
+        };
+        if let Err(e) = applied {
             report.driver_error = Some(e);
             record(
                 local,
@@ -955,18 +1119,14 @@ fn tick_loop<D: CoilDriver>(
             return Cause::DriverError;
         }
         if let Mode::Ramping { cause, .. } = mode
-            && currents == Vector3::zeros()
+            && currents.is_zero()
         {
             let zeroed = driver.zero();
             if let Err(e) = zeroed {
                 report.driver_error = Some(e);
                 return Cause::DriverError;
             }
-            record(
-                local,
-                report,
-                event(t, cause, Action::Zeroed, &Vector3::zeros()),
-            );
+            record(local, report, event(t, cause, Action::Zeroed, &zeros));
             if cause.is_terminal() {
                 return cause;
             }
@@ -982,10 +1142,14 @@ fn tick_loop<D: CoilDriver>(
             local.samples.push(CoilSample {
                 time: t,
                 field: command.map_or_else(Vector3::zeros, |c| c.field),
-                currents,
-                saturated: command.map_or([false; 3], |c| {
-                    [0, 1, 2].map(|k| c.saturation.current[k] || c.saturation.voltage[k])
-                }),
+                currents: if drives_rig {
+                    Vector3::zeros()
+                } else {
+                    currents.to_vector3()
+                },
+                saturated: command.map_or([false; 3], |c| c.saturated),
+                channel_currents: currents,
+                given_up: command.map_or_else(GivenUp::default, |c| c.given_up),
             });
         }
         local.hand_over(shared, false);
@@ -1033,7 +1197,29 @@ pub fn tick_currents(
     limits.command(&field, &(inverse * (field - offset)))
 }
 
-fn event(time: f64, cause: Cause, action: Action, currents: &Vector3) -> Event {
+/// One tick's work on an N-coil rig: the field `command` sampled at `time` (s), less the
+/// rig's field at zero current `offset` (T), allocated over `channels` with the rig's field
+/// per ampere `matrix` (T/A) at the target ([`crate::coils::allocate`]: least power when
+/// feasible, the field scaled down along its direction otherwise; free gradient, no power
+/// limit). Pure and allocation-free.
+pub fn tick_channels(
+    command: &FieldCommand,
+    matrix: &ActuationMatrix,
+    offset: &Vector3,
+    channels: &[Channel],
+    time: f64,
+) -> Allocation {
+    let field = command.sample(time);
+    allocate_valid(
+        matrix,
+        channels,
+        &(field - offset),
+        GradientDemand::Free,
+        f64::INFINITY,
+    )
+}
+
+fn event(time: f64, cause: Cause, action: Action, currents: &Currents) -> Event {
     Event {
         time,
         cause,

@@ -58,9 +58,9 @@ pub use board::{BoardReport, BoardSettings, QemuBoard};
 pub use clock::Clock;
 pub use coil_loop::{
     Action, Cause, CoilLoop, CoilSample, Event, LoopReport, LoopSettings, LoopStatus, Watchdog,
-    coil_inverse, tick_currents,
+    coil_inverse, tick_channels, tick_currents,
 };
-pub use devices::{CoilDriver, PoseSource, Request};
+pub use devices::{CoilDriver, Currents, PoseSource, Request};
 pub use link::{CoilReceiver, session_token, unix_time};
 pub use realtime::{Granted, Realtime, Scheduling};
 pub use tcp::{Tcp, TcpCoilReceiver, TcpCurrentSender, TcpPoseReceiver, TcpPoseSender};

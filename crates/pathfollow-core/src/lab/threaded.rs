@@ -1,7 +1,7 @@
 //! A coil driver in a thread of its own, so that the coil loop's deadlines never wait for it.
 
 use super::device_error;
-use super::devices::{CoilDriver, Request};
+use super::devices::{CoilDriver, Currents, Request};
 use crate::{Error, Vector3};
 use std::sync::{Arc, Condvar, Mutex, MutexGuard};
 use std::time::{Duration, Instant};
@@ -149,6 +149,11 @@ impl ThreadedDriver {
 impl CoilDriver for ThreadedDriver {
     fn apply(&mut self, currents: &Vector3) -> Result<(), Error> {
         self.post(Request::Apply(*currents))
+    }
+
+    /// As [`CoilDriver::apply`], one current per channel of a rig.
+    fn apply_channels(&mut self, currents: &Currents) -> Result<(), Error> {
+        self.post(Request::ApplyChannels(*currents))
     }
 
     /// Posts a zero (it replaces whatever waits, so it is what the driver serves next, stuck

@@ -1,9 +1,10 @@
 //! The virtual lab: the simulated swimmer, coils and stereo camera in wall-clock time.
 
 use super::clock::Clock;
+use super::coil_loop::rig_field_matrix;
 use super::device_error;
-use super::devices::{CoilDriver, PoseSource};
-use crate::coils::CoilSystem;
+use super::devices::{CoilDriver, Currents, PoseSource};
+use crate::coils::{ActuationMatrix, CoilSystem, RigModel};
 use crate::control::Pose;
 use crate::error::{finite_vector, non_negative, positive, unit_vector};
 use crate::noise::{Rng, Stream};
@@ -107,12 +108,15 @@ struct Plant {
     fault_rng: Rng,
     camera: StereoCamera,
     coils: CoilSystem,
+    /// The N-coil rig driven in place of the pairs, if any, and its field per ampere (T/A) at
+    /// `field_point`.
+    rig: Option<(RigModel, ActuationMatrix)>,
     workspace: Option<Workspace>,
     tracked_offset: f64,
     settings: VirtualLabSettings,
     time: f64,
     /// Currents (A) the driver was last told.
-    currents: Vector3,
+    currents: Currents,
     /// When (s) it was told, for its timeout.
     last_apply: f64,
     timed_out: bool,
@@ -124,7 +128,7 @@ struct Plant {
     left_workspace: bool,
     counters: LabCounters,
     /// Currents applied (time s, currents A) not yet reached by the physics.
-    pending: VecDeque<(f64, Vector3)>,
+    pending: VecDeque<(f64, Currents)>,
 }
 
 /// The coil driver's side, apart from the physics so that `apply` (the coil thread, every
@@ -132,8 +136,10 @@ struct Plant {
 /// take up when it next advances.
 #[derive(Debug)]
 struct Drive {
-    applies: VecDeque<(f64, Vector3)>,
+    applies: VecDeque<(f64, Currents)>,
     applied: u64,
+    /// Currents per apply: the rig's channels, or the pairs' 3.
+    channels: usize,
     stall_at: Option<f64>,
 }
 
@@ -142,11 +148,20 @@ struct Drive {
 const MATRIX_REFRESH: f64 = 1e-4;
 
 impl Plant {
-    fn effective_currents(&self) -> Vector3 {
+    fn effective_currents(&self) -> Currents {
         if self.timed_out {
-            Vector3::zeros()
+            Currents::zeros(self.currents.len())
         } else {
             self.currents
+        }
+    }
+
+    /// The field (T) at the swimmer of `currents` (A), by the field per ampere at
+    /// `field_point`.
+    fn field_of(&self, currents: &Currents) -> Vector3 {
+        match &self.rig {
+            Some((_, matrix)) => matrix.field(currents.as_slice()),
+            None => self.field_matrix * currents.to_vector3(),
         }
     }
 
@@ -181,7 +196,7 @@ impl Plant {
             let timeout_at = self.last_apply + self.settings.driver_timeout;
             if !self.timed_out && self.time >= timeout_at - epsilon {
                 self.timed_out = true;
-                if self.currents != Vector3::zeros() {
+                if !self.currents.is_zero() {
                     self.counters.driver_timeouts += 1;
                 }
             }
@@ -193,7 +208,7 @@ impl Plant {
             if !self.timed_out && timeout_at > self.time + epsilon && timeout_at < end {
                 end = timeout_at;
             }
-            let field = self.field_matrix * self.effective_currents();
+            let field = self.field_of(&self.effective_currents());
             self.state = self.swimmer.step(
                 &self.state,
                 self.time,
@@ -227,7 +242,12 @@ impl Plant {
             self.left_workspace |= !inside;
         }
         if math::norm(&(self.state.position - self.field_point)) > MATRIX_REFRESH {
-            self.field_matrix = self.coils.field_per_ampere_matrix(&self.state.position)?;
+            match &mut self.rig {
+                Some((rig, matrix)) => *matrix = rig_field_matrix(rig, &self.state.position)?,
+                None => {
+                    self.field_matrix = self.coils.field_per_ampere_matrix(&self.state.position)?
+                }
+            }
             self.field_point = self.state.position;
         }
         let mut measurement = self
@@ -271,7 +291,9 @@ impl Plant {
 /// advancing in wall-clock time. [`VirtualLab::camera`] is its [`PoseSource`] (frames at the
 /// camera's rate, with its noise and latency, and the injected [`Faults`]),
 /// [`VirtualLab::coils`] its [`CoilDriver`] (currents in, the field at the swimmer from the
-/// Biot-Savart field per ampere, held between calls, zeroed by the driver's own timeout).
+/// Biot-Savart field per ampere, held between calls, zeroed by the driver's own timeout). With
+/// an N-coil rig ([`SimConfig::rig`]) the driver takes one current per channel
+/// ([`CoilDriver::apply_channels`]) and the field is the rig's windings'.
 ///
 /// The physics advances lazily, to the wall clock, whenever either is used (and by
 /// [`VirtualLab::advance`]), in steps of at most [`VirtualLabSettings::max_step`], split at
@@ -310,13 +332,6 @@ impl VirtualLab {
         positive("driver timeout (s)", settings.driver_timeout)?;
         positive("virtual lab max step (s)", settings.max_step)?;
         let swimmer = Swimmer::new(&config.swimmer, &config.disturbances.swimmer)?;
-        if config.rig.is_some() {
-            return Err(Error::Conflict {
-                setting: "an N-coil rig",
-                reason: "the virtual lab and its coil loop drive the three Helmholtz pairs: \
-                         simulate the rig with the simulator instead",
-            });
-        }
         config.coils.validate()?;
         let camera = StereoCamera {
             seed: config.seed,
@@ -332,6 +347,15 @@ impl VirtualLab {
             &math::orthogonal_unit(&axis),
         )?;
         let field_matrix = config.coils.field_per_ampere_matrix(&state.position)?;
+        let rig = match &config.rig {
+            Some(r) => {
+                let model = RigModel::Windings(*r);
+                let matrix = rig_field_matrix(&model, &state.position)?;
+                Some((model, matrix))
+            }
+            None => None,
+        };
+        let channels = rig.as_ref().map_or(3, |(r, _)| r.channels().len());
         let plant = Plant {
             swimmer,
             state,
@@ -339,11 +363,12 @@ impl VirtualLab {
             fault_rng: Rng::stream(config.seed, Stream::COILS),
             camera,
             coils: config.coils,
+            rig,
             workspace: config.workspace,
             tracked_offset,
             settings,
             time: 0.0,
-            currents: Vector3::zeros(),
+            currents: Currents::zeros(channels),
             last_apply: 0.0,
             timed_out: true,
             field_matrix,
@@ -359,6 +384,7 @@ impl VirtualLab {
             // A second of applies at 1 kHz before the deque grows.
             applies: VecDeque::with_capacity(1024),
             applied: 0,
+            channels,
             stall_at: settings.faults.driver_stall_at,
         };
         Ok(Self {
@@ -383,9 +409,20 @@ impl VirtualLab {
         VirtualCoils { lab: self.clone() }
     }
 
-    /// The coil system (field per ampere, drivers' limits).
+    /// The coil system (field per ampere, drivers' limits): the pairs (with a rig, the
+    /// experiment's pairs, not driven; see [`VirtualLab::rig`]).
     pub fn coil_system(&self) -> CoilSystem {
         lock(&self.plant).coils
+    }
+
+    /// The N-coil rig driven in place of the pairs, if the experiment has one.
+    pub fn rig(&self) -> Option<RigModel> {
+        lock(&self.plant).rig.as_ref().map(|(r, _)| r.clone())
+    }
+
+    /// The number of currents the driver takes: the rig's channels, or 3.
+    pub fn channels(&self) -> usize {
+        lock(&self.drive).channels
     }
 
     /// The camera's parameters (with the run's seed).
@@ -423,8 +460,15 @@ impl VirtualLab {
         (plant.tracked_position(), plant.state.axis())
     }
 
-    /// The currents (A) flowing now: the last applied, or zero after the driver's timeout.
+    /// The currents (A) flowing now: the last applied, or zero after the driver's timeout
+    /// (the pairs'; with a rig its first three channels: see [`VirtualLab::channel_currents`]).
     pub fn currents(&self) -> Vector3 {
+        self.channel_currents().to_vector3()
+    }
+
+    /// The currents (A) flowing now, one per channel: the last applied, or zero after the
+    /// driver's timeout.
+    pub fn channel_currents(&self) -> Currents {
         let now = self.clock.now();
         // The drive's lock is released before the plant's is taken (`advance_to` nests them
         // the other way).
@@ -435,14 +479,14 @@ impl VirtualLab {
             .or_else(|| (!plant.timed_out).then_some((plant.last_apply, plant.currents)));
         match latest {
             Some((time, currents)) if now - time <= plant.settings.driver_timeout => currents,
-            _ => Vector3::zeros(),
+            _ => Currents::zeros(plant.currents.len()),
         }
     }
 
     /// The field (T, world) at the swimmer now.
     pub fn field(&self) -> Vector3 {
-        let currents = self.currents();
-        lock(&self.plant).field_matrix * currents
+        let currents = self.channel_currents();
+        lock(&self.plant).field_of(&currents)
     }
 
     /// Whether the swimmer's body has left the workspace at a capture.
@@ -464,8 +508,27 @@ impl VirtualLab {
     /// so that this call, made at the coil loop's rate, only queues them.
     pub fn apply(&self, currents: &Vector3) -> Result<(), Error> {
         finite_vector("coil currents (A)", currents)?;
+        self.apply_channels(&Currents::pairs(currents))
+    }
+
+    /// [`VirtualLab::apply`] with one current (A) per channel: the rig's, or the pairs' 3.
+    pub fn apply_channels(&self, currents: &Currents) -> Result<(), Error> {
+        for &c in currents.as_slice() {
+            crate::error::finite("coil current (A)", c)?;
+        }
         let now = self.clock.now();
         let mut drive = lock(&self.drive);
+        if currents.len() != drive.channels {
+            return Err(Error::OutOfRange {
+                name: "number of coil currents",
+                value: currents.len() as f64,
+                expected: if drive.channels == 3 {
+                    "3 (the Helmholtz pairs' x, y, z)"
+                } else {
+                    "one per channel of the lab's rig"
+                },
+            });
+        }
         if drive.stall_at.is_some_and(|t| now >= t) {
             return Err(device_error(
                 "the virtual coil driver does not answer (injected fault)",
@@ -541,5 +604,12 @@ pub struct VirtualCoils {
 impl CoilDriver for VirtualCoils {
     fn apply(&mut self, currents: &Vector3) -> Result<(), Error> {
         self.lab.apply(currents)
+    }
+    fn apply_channels(&mut self, currents: &Currents) -> Result<(), Error> {
+        self.lab.apply_channels(currents)
+    }
+    fn zero(&mut self) -> Result<(), Error> {
+        self.lab
+            .apply_channels(&Currents::zeros(self.lab.channels()))
     }
 }

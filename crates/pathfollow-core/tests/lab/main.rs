@@ -7,6 +7,7 @@
 
 mod board;
 mod coil_loop;
+mod rig;
 mod stalls;
 
 use pathfollow_core::Vector3;
