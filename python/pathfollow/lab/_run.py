@@ -19,7 +19,7 @@ import numpy as np
 from pathfollow._pathfollow import CoilLoop, Controller, Field, Logger, Pose
 from pathfollow.errors import DeviceError, InputError, PathEndError, PathFollowError
 from pathfollow.lab._checks import check_pose, check_run_arguments
-from pathfollow.lab._topics import TIMING_TOPIC, WATCHDOG_TOPIC
+from pathfollow.lab._topics import CHANNELS_TOPIC, TIMING_TOPIC, WATCHDOG_TOPIC
 from pathfollow.lab._watchdog import Watchdog
 from pathfollow.lab.devices import CoilDriver, PoseSource
 
@@ -201,12 +201,22 @@ class _Log:
         (the coils' zero) is logged whatever the logger's sample period."""
         if self.logger is None:
             return
-        rows = list(zip(samples["time"], samples["field"], samples["currents"],
-                        samples["saturated"]))
-        for k, (t, b, i, s) in enumerate(rows):
+        currents = np.asarray(samples["currents"])
+        rig = currents.ndim == 2 and currents.shape[1] != 3
+        given_up = np.asarray(samples.get("given_up", np.zeros((len(currents), 2), bool)))
+        rows = list(zip(samples["time"], samples["field"], currents, samples["saturated"],
+                        given_up))
+        for k, (t, b, i, s, g) in enumerate(rows):
             if t > self.last_time and t >= 0:
-                self.logger.sample(float(t), b, i, (bool(s[0]), bool(s[1]), bool(s[2])),
+                # A rig's currents go to their own channel; /sample keeps the pairs' (zero).
+                self.logger.sample(float(t), b, np.zeros(3) if rig else i,
+                                   (bool(s[0]), bool(s[1]), bool(s[2])),
                                    last=final and k == len(rows) - 1)
+                if rig:
+                    self.logger.event(CHANNELS_TOPIC, float(t), {
+                        "currents": [float(v) for v in i],
+                        "given_up_magnitude": bool(g[0]),
+                        "given_up_gradient": bool(g[1])})
                 self.last_time = float(t)
         self.publish()
 
@@ -329,6 +339,17 @@ def run(
     the GIL (a C extension that does not release it), it cannot be called at all, so the
     amplifiers keep the last currents until the GIL is free; put a hardware timeout in the
     amplifiers (as :class:`UdpCoilReceiver` has) or use a native driver when that matters.
+
+    An N-coil rig as ``coils.system`` (:meth:`pathfollow.CoilSystem.eight_coil`,
+    :meth:`pathfollow.CoilSystem.from_mpem`; a :class:`VirtualLab` of an experiment with
+    ``coils="eight_coil"``) has each tick allocate the sampled field over the rig's channels
+    within each channel's limit (least power when it is reachable, scaled down along its
+    direction otherwise) at the last measured position, and ``apply`` receives one current per
+    channel (shape ``(N,)``); the report's ``saturated`` counts the ticks whose field was scaled
+    down and ``max_direction_error`` (rad) is the largest angle between the field allocated and
+    the one commanded. The log then has the channels' currents on ``/sample/channels`` (JSON:
+    ``currents``, ``given_up_magnitude``, ``given_up_gradient``) and zero pair currents on
+    ``/sample``.
 
     A coil driver with a ``calibration`` attribute (a :class:`pathfollow.CoilCalibration`, or
     ``None``) has its currents computed from it, ``G^-1 (B - b0)``, instead of from the

@@ -32,7 +32,8 @@ class PoseSource(Protocol):
 
 @runtime_checkable
 class CoilDriver(Protocol):
-    """The coil amplifiers of three Helmholtz pairs (x, y, z)."""
+    """The coil amplifiers: of three Helmholtz pairs (x, y, z), or of the channels of an N-coil
+    rig when ``system`` is one (:meth:`pathfollow.CoilSystem.eight_coil`)."""
 
     @property
     def system(self) -> CoilSystem:
@@ -41,8 +42,8 @@ class CoilDriver(Protocol):
         ...
 
     def apply(self, currents: NDArray[np.float64]) -> None:
-        """Sets the currents (A, shape (3,)). Called from the coil loop's thread at its rate:
-        return quickly; raise to stop the run."""
+        """Sets the currents (A, shape (3,), or ``(system.channels,)`` for a rig). Called from
+        the coil loop's thread at its rate: return quickly; raise to stop the run."""
         ...
 
     def zero(self) -> None:
