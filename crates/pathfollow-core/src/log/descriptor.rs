@@ -87,6 +87,9 @@ const POINT3: Ty = Ty::Msg("foxglove.Point3");
 
 /// The package of the log's own numeric messages.
 pub(crate) const PATHFOLLOW_FILE: &str = "pathfollow/log.proto";
+/// The file of an N-coil rig's channel currents: apart from [`PATHFOLLOW_FILE`] so that the
+/// schemas of a log of the three pairs stay as they were.
+pub(crate) const CHANNELS_FILE: &str = "pathfollow/channels.proto";
 
 const PF_VECTOR3: Ty = Ty::Msg("pathfollow.Vector3");
 const PF_POSE: Ty = Ty::Msg("pathfollow.Pose");
@@ -488,6 +491,19 @@ static FILES: &[FileSpec] = &[
                 ],
             ),
         ],
+    },
+    FileSpec {
+        name: CHANNELS_FILE,
+        package: "pathfollow",
+        dependencies: &[],
+        messages: &[message(
+            "ChannelSample",
+            &[
+                repeated("currents", 1, Ty::Double),
+                single("given_up_magnitude", 2, Ty::Bool),
+                single("given_up_gradient", 3, Ty::Bool),
+            ],
+        )],
     },
 ];
 

@@ -25,6 +25,11 @@
 //! | `/true/pose` | `foxglove.PoseInFrame` | control, when known | true pose in `world` |
 //! | `/true/transform` | `foxglove.FrameTransform` | control, when known | `world` -> `swimmer_true` |
 //! | `/sample` | `pathfollow.Sample` | 100 Hz (decimated) | true pose, sampled field (T), coil currents (A), saturation flags |
+//! | `/sample/channels` | `pathfollow.ChannelSample` | with `/sample`, an N-coil rig only | the rig's channel currents (A), what the allocation gave up |
+//!
+//! A run on an N-coil rig ([`Logger::log_channel_sample`]) adds `/sample/channels` at its first
+//! sample, with the same log times as `/sample` (whose pair currents are then zero): a log of
+//! the three pairs has no such channel and is byte for byte what it was.
 //!
 //! The viewers' geometry is at the camera rate (25 fps is smooth in a 3D view); the fast
 //! loop's true pose is in `/sample` for plots, not repeated as Foxglove messages, which would
@@ -120,7 +125,10 @@ mod reader;
 mod records;
 mod writer;
 
-pub use reader::{Attachment, LogData, ReadWarning, Table, expected_topics, read, read_bytes};
+pub use reader::{
+    Attachment, LogData, ReadWarning, Table, decode_channel_sample, expected_topics, read,
+    read_bytes,
+};
 pub use records::{ControlRecord, Pose, RunInfo, SampleRecord};
 pub use writer::{
     ChannelInfo, Compression, LogFile, Logger, LoggerOptions, Tapped, axis_orientation, channels,
@@ -161,6 +169,8 @@ pub mod topics {
     pub const CONTROL: &str = "/control";
     /// `pathfollow.Sample`, per logged sample.
     pub const SAMPLE: &str = "/sample";
+    /// `pathfollow.ChannelSample`, an N-coil rig's channel currents, per logged sample.
+    pub const SAMPLE_CHANNELS: &str = "/sample/channels";
     /// `foxglove.PoseInFrame`, measured pose, per control step.
     pub const MEASURED_POSE: &str = "/measured/pose";
     /// `foxglove.FrameTransform` `world` -> `swimmer`, per control step.

@@ -272,3 +272,14 @@ pub struct PfSample {
     #[prost(message, optional, tag = "4")]
     pub saturated: Option<PfSaturation>,
 }
+
+/// `pathfollow.ChannelSample`: an N-coil rig's channel currents at a `/sample` time.
+#[derive(Clone, PartialEq, prost::Message)]
+pub struct PfChannelSample {
+    #[prost(double, repeated, tag = "1")]
+    pub currents: Vec<f64>,
+    #[prost(bool, tag = "2")]
+    pub given_up_magnitude: bool,
+    #[prost(bool, tag = "3")]
+    pub given_up_gradient: bool,
+}

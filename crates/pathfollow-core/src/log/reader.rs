@@ -272,13 +272,36 @@ impl State {
             .channels
             .get(&channel_id)
             .ok_or_else(|| format!("a message on the unknown channel {channel_id}"))?;
-        let rows = decode_rows(&channel.schema, data)
-            .map_err(|e| format!("a message on {} does not decode: {e}", channel.topic))?;
+        let rows = if channel.schema == CHANNEL_SAMPLE {
+            let (mut row, given_up) = decode_channel_sample(data)
+                .map_err(|e| format!("a message on {}: {e}", channel.topic))?;
+            row.extend_from_slice(&[bit(given_up.magnitude), bit(given_up.gradient)]);
+            vec![row]
+        } else {
+            decode_rows(&channel.schema, data)
+                .map_err(|e| format!("a message on {} does not decode: {e}", channel.topic))?
+        };
         let table = self
             .data
             .topics
             .get_mut(&channel.topic)
             .ok_or_else(|| format!("no table for {}", channel.topic))?;
+        // A rig's channel table takes its columns from its first message.
+        if channel.schema == CHANNEL_SAMPLE
+            && table.columns.len() == 1
+            && let Some(row) = rows.first()
+        {
+            let channels = row.len().saturating_sub(2);
+            table.columns.extend(
+                (0..channels)
+                    .map(|k| format!("currents.{k}"))
+                    .chain([
+                        "given_up_magnitude".to_string(),
+                        "given_up_gradient".to_string(),
+                    ])
+                    .map(|name| (name, Vec::new())),
+            );
+        }
         table.message_count += 1;
         for row in rows {
             if row.len() + 1 != table.columns.len() {
@@ -1278,7 +1301,38 @@ fn decode_rows(schema: &str, data: &[u8]) -> Result<Vec<Vec<f64>>, prost::Decode
     Ok(vec![row])
 }
 
-/// The topics this logger writes with their schemas, for callers that check a file.
+/// The schema of an N-coil rig's channel currents (`/sample/channels`).
+const CHANNEL_SAMPLE: &str = "pathfollow.ChannelSample";
+
+/// Decodes a `pathfollow.ChannelSample` message (`/sample/channels`): the rig's currents (A),
+/// one per channel, and what the allocation gave up. A message that does not decode, or holds
+/// no current, more than 16 or one that is not finite, is an [`Error::Log`].
+pub fn decode_channel_sample(data: &[u8]) -> Result<(Vec<f64>, crate::coils::GivenUp), Error> {
+    let m = PfChannelSample::decode(data).map_err(|e| Error::Log {
+        message: format!("a channel sample does not decode: {e}"),
+    })?;
+    let n = m.currents.len();
+    if n == 0 || n > crate::coils::rig::MAX_CHANNELS {
+        return Err(Error::Log {
+            message: format!("a channel sample holds {n} currents, not 1 to 16"),
+        });
+    }
+    if let Some(bad) = m.currents.iter().find(|c| !c.is_finite()) {
+        return Err(Error::Log {
+            message: format!("a channel sample holds a current that is not finite ({bad})"),
+        });
+    }
+    Ok((
+        m.currents,
+        crate::coils::GivenUp {
+            magnitude: m.given_up_magnitude,
+            gradient: m.given_up_gradient,
+        },
+    ))
+}
+
+/// The topics this logger writes with their schemas, for callers that check a file (a run on
+/// an N-coil rig adds `/sample/channels`, `pathfollow.ChannelSample`).
 pub fn expected_topics() -> Vec<(&'static str, &'static str)> {
     Topic::ALL.iter().map(|t| (t.name(), t.schema())).collect()
 }

@@ -255,6 +255,9 @@ pub struct Logger<W: Write + Seek = LogFile> {
     /// JSON channels added by [`Logger::log_json`]: topic, channel id, next sequence, last time.
     json_channels: Vec<(String, u16, u32, u64)>,
     json_schema: Option<u16>,
+    /// The `/sample/channels` channel, once a rig's sample added it: id, next sequence, the
+    /// number of channels.
+    channel_samples: Option<(u16, u32, usize)>,
     /// A copy of every message written since the last [`Logger::drain_tap`], when tapping.
     tap: Option<Vec<Tapped>>,
 }
@@ -461,6 +464,7 @@ impl<W: Write + Seek> Logger<W> {
             buffer: Vec::with_capacity(512),
             json_channels: Vec::new(),
             json_schema: None,
+            channel_samples: None,
             tap: None,
         })
     }
@@ -601,6 +605,94 @@ impl<W: Write + Seek> Logger<W> {
         self.offer_sample(time_ns, record, true).map(drop)
     }
 
+    /// Logs one sample of an N-coil rig's loop: `record` on `/sample` (its pair currents
+    /// should be zero) and, when that is written (the same decimation), the rig's `currents`
+    /// (A, one per channel, 1 to 16, finite) and what the allocation gave up on
+    /// `/sample/channels` at the same time. The channel is added at the first call; every
+    /// later call must have the same number of channels. `last`: as [`Self::log_last_sample`].
+    /// Returns whether the sample was written.
+    pub fn log_channel_sample(
+        &mut self,
+        time_ns: u64,
+        record: &SampleRecord,
+        currents: &[f64],
+        given_up: crate::coils::GivenUp,
+        last: bool,
+    ) -> Result<bool, Error> {
+        if currents.is_empty() || currents.len() > crate::coils::rig::MAX_CHANNELS {
+            return Err(Error::OutOfRange {
+                name: "number of channel currents",
+                value: currents.len() as f64,
+                expected: "1 to 16",
+            });
+        }
+        if let Some((_, _, n)) = self.channel_samples
+            && n != currents.len()
+        {
+            return Err(Error::OutOfRange {
+                name: "number of channel currents",
+                value: currents.len() as f64,
+                expected: "the number of the log's first channel sample",
+            });
+        }
+        for &c in currents {
+            finite("channel current (A)", c)?;
+        }
+        if !self.offer_sample(time_ns, record, last)? {
+            return Ok(false);
+        }
+        let (channel, sequence) = match self.channel_samples {
+            Some((id, sequence, _)) => (id, sequence),
+            None => {
+                let writer = self.writer.as_mut().ok_or_else(finished)?;
+                let name = "pathfollow.ChannelSample";
+                let schema = writer
+                    .add_schema(
+                        name,
+                        SCHEMA_ENCODING,
+                        &descriptor::schema_data(descriptor::CHANNELS_FILE),
+                    )
+                    .map_err(|e| log_error("cannot add a schema", e))?;
+                let id = writer
+                    .add_channel(
+                        schema,
+                        super::topics::SAMPLE_CHANNELS,
+                        SCHEMA_ENCODING,
+                        &BTreeMap::new(),
+                    )
+                    .map_err(|e| log_error("cannot add a channel", e))?;
+                (id, 0)
+            }
+        };
+        let message = PfChannelSample {
+            currents: currents.to_vec(),
+            given_up_magnitude: given_up.magnitude,
+            given_up_gradient: given_up.gradient,
+        };
+        self.buffer.clear();
+        prost::Message::encode(&message, &mut self.buffer)
+            .map_err(|e| log_error("cannot encode a message", e))?;
+        let header = MessageHeader {
+            channel_id: channel,
+            sequence,
+            log_time: time_ns,
+            publish_time: time_ns,
+        };
+        let writer = self.writer.as_mut().ok_or_else(finished)?;
+        writer
+            .write_to_known_channel(&header, &self.buffer)
+            .map_err(|e| log_error("cannot write to /sample/channels", e))?;
+        self.channel_samples = Some((channel, sequence.wrapping_add(1), currents.len()));
+        if let Some(tap) = &mut self.tap {
+            tap.push(Tapped {
+                topic: super::topics::SAMPLE_CHANNELS.to_string(),
+                log_time: time_ns,
+                data: self.buffer.clone(),
+            });
+        }
+        Ok(true)
+    }
+
     fn offer_sample(
         &mut self,
         time_ns: u64,
@@ -678,7 +770,10 @@ impl<W: Write + Seek> Logger<W> {
         if !value.is_object() {
             return Err(log_error(topic, "a JSON message must be an object"));
         }
-        if !topic.starts_with('/') || Topic::ALL.iter().any(|t| t.name() == topic) {
+        if !topic.starts_with('/')
+            || Topic::ALL.iter().any(|t| t.name() == topic)
+            || topic == super::topics::SAMPLE_CHANNELS
+        {
             return Err(log_error(
                 topic,
                 "a JSON topic must start with '/' and not be one of the protobuf topics",

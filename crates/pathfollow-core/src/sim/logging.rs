@@ -81,16 +81,6 @@ impl<W: Write + Seek> LogObserver<W> {
         config: &SimConfig<P>,
         name: &str,
     ) -> Result<Self, Error> {
-        // The log's samples carry the three pairs' currents; an N-coil rig's would be written
-        // as zeros, so a rig's run is refused rather than logged wrong.
-        if config.rig.is_some() {
-            return Err(Error::Conflict {
-                setting: "an MCAP log",
-                reason: "holds the Helmholtz pairs' three currents, not an N-coil rig's: run \
-                         the rig without a log (its currents are in the result's physics \
-                         samples) or drive the Helmholtz pairs",
-            });
-        }
         let mut logger = Logger::new(
             writer,
             &options_with_status_names(options),
@@ -167,7 +157,17 @@ impl<W: Write + Seek> Observer for LogObserver<W> {
             currents: c.currents,
             saturated: [0, 1, 2].map(|k| c.saturation.current[k] || c.saturation.voltage[k]),
         };
-        self.logger.log_sample(time_ns(sample.time)?, &record)?;
+        match &sample.allocation {
+            // A rig's currents on `/sample/channels`; the pairs' (zero) on `/sample`.
+            Some(a) => self.logger.log_channel_sample(
+                time_ns(sample.time)?,
+                &record,
+                a.currents(),
+                a.given_up,
+                false,
+            )?,
+            None => self.logger.log_sample(time_ns(sample.time)?, &record)?,
+        };
         Ok(())
     }
 

@@ -3,6 +3,7 @@
 //! One test binary per area of the core (one link instead of one per file); each module is
 //! one topic.
 
+mod channels;
 mod crash;
 mod damage;
 mod descriptors;

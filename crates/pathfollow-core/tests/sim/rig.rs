@@ -98,35 +98,96 @@ fn the_rig_conflicts_with_the_disturbances_it_does_not_model() {
 }
 
 #[test]
-fn a_rigs_run_is_not_logged_with_the_pairs_currents() {
-    use pathfollow_core::log::LoggerOptions;
-    use pathfollow_core::sim::LogObserver;
+fn a_rigs_run_is_logged_with_its_channel_currents() {
+    use pathfollow_core::log::{LoggerOptions, read_bytes};
+    use pathfollow_core::sim::{LogObserver, Simulation};
+    /// Every physics sample's allocation, to compare the log's rows with.
+    #[derive(Default)]
+    struct Allocations(Vec<(f64, Vec<f64>)>);
+    impl Observer for Allocations {
+        fn on_sample(&mut self, sample: &PhysicsSample) -> Result<(), Error> {
+            let a = sample.allocation.as_ref().unwrap();
+            self.0.push((sample.time, a.currents().to_vec()));
+            Ok(())
+        }
+    }
     let mut e = experiments::helix().unwrap();
-    e.config.rig = Some(CoilRig::eight_coil());
-    let refused = LogObserver::new(
+    e.config.rig = Some(CoilRig::eight_coil().with_channel_limit(3, 0.0).unwrap());
+    e.config.duration = 0.3;
+    let log = LogObserver::new(
         std::io::Cursor::new(Vec::new()),
         &LoggerOptions::default(),
         &e.config,
         e.name,
+    )
+    .unwrap();
+    let mut observers = (log, Allocations::default());
+    Simulation::new(e.config.clone())
+        .unwrap()
+        .run(&mut observers)
+        .unwrap();
+    let (log, allocations) = observers;
+    let bytes = log.finish().unwrap().into_inner();
+    let data = read_bytes(&bytes).unwrap();
+    assert!(data.warnings.is_empty(), "{:?}", data.warnings);
+    let channels = data.topic("/sample/channels").unwrap();
+    let samples = data.topic("/sample").unwrap();
+    assert_eq!(channels.schema, "pathfollow.ChannelSample");
+    assert!(channels.len() > 20);
+    assert_eq!(channels.log_time_ns, samples.log_time_ns);
+    // The pairs' currents are zero, the rig's eight come back bit for bit at their times.
+    assert!(
+        samples
+            .column("currents.x")
+            .unwrap()
+            .iter()
+            .all(|c| *c == 0.0)
+    );
+    assert!(channels.column("currents.8").is_none());
+    let times = channels.column("time").unwrap();
+    for (row, t) in times.iter().enumerate() {
+        let (_, expected) = allocations
+            .0
+            .iter()
+            .find(|(time, _)| (time - t).abs() < 1e-9)
+            .unwrap();
+        for (k, value) in expected.iter().enumerate() {
+            let column = channels.column(&format!("currents.{k}")).unwrap();
+            assert_eq!(
+                column[row].to_bits(),
+                value.to_bits(),
+                "channel {k} at {t} s"
+            );
+        }
+    }
+    assert!(
+        channels
+            .column("currents.3")
+            .unwrap()
+            .iter()
+            .all(|c| *c == 0.0)
     );
     assert!(
-        matches!(
-            refused,
-            Err(Error::Conflict {
-                setting: "an MCAP log",
-                ..
-            })
-        ),
-        "{refused:?}"
+        channels
+            .column("currents.0")
+            .unwrap()
+            .iter()
+            .any(|c| *c != 0.0)
     );
+    // A log of the pairs has no channel currents.
     e.config.rig = None;
+    let pairs = LogObserver::new(
+        std::io::Cursor::new(Vec::new()),
+        &LoggerOptions::default(),
+        &e.config,
+        e.name,
+    )
+    .unwrap();
+    let bytes = pairs.finish().unwrap().into_inner();
     assert!(
-        LogObserver::new(
-            std::io::Cursor::new(Vec::new()),
-            &LoggerOptions::default(),
-            &e.config,
-            e.name
-        )
-        .is_ok()
+        read_bytes(&bytes)
+            .unwrap()
+            .topic("/sample/channels")
+            .is_none()
     );
 }
