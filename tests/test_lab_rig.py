@@ -69,6 +69,16 @@ def test_run_on_the_eight_coil_rig_hands_the_driver_eight_currents_within_limits
     assert report.timing["max_direction_error"] < 1e-9
     data = pathfollow.log.read(tmp_path / "rig.mcap")
     assert data.message_counts["/sample/channels"] == data.message_counts["/sample"] > 100
+    assert data.schemas["/sample/channels"] == "pathfollow.ChannelSample"
+    logged = np.column_stack([data["/sample/channels"][f"currents.{k}"] for k in range(8)])
+    assert "currents.8" not in data["/sample/channels"]
+    assert np.all(np.abs(logged) <= limits * (1 + 1e-12)) and np.abs(logged).max() > 0.1
+    # The log ends with the coils' zero (a Python driver is handed the newest currents, so
+    # the rows logged at 100 Hz need not be among the calls it saw).
+    assert np.all(logged[-1] == 0.0)
+    if failed is not None:
+        assert np.all(logged[:, failed] == 0.0)
+    assert np.all(data["/sample"]["current_x"] == 0.0)
 
 
 def test_the_rigs_field_of_the_allocated_currents_is_the_commanded_field() -> None:
@@ -120,3 +130,26 @@ def test_the_virtual_lab_of_a_rig_takes_one_current_per_channel() -> None:
         virtual.apply([1.0, 0.0, 0.0])
     virtual.apply(np.full(8, 0.5))
     assert np.allclose(virtual.measured_currents(), 0.5)
+
+
+def test_channel_currents_round_trip_through_a_log(tmp_path: Path) -> None:
+    logger = pf.Logger(tmp_path / "channels.mcap", sample_period=0.0)
+    rng = np.random.default_rng(3)
+    rows = rng.normal(0.0, 3.0, size=(40, 8))
+    for k, row in enumerate(rows):
+        assert logger.channel_sample(0.001 * (k + 1), (1e-3, 0.0, 0.0), row,
+                                     given_up=(k == 5, False), last=k == len(rows) - 1)
+    with pytest.raises(InputError, match="number of channel currents"):
+        logger.channel_sample(1.0, (0.0, 0.0, 0.0), np.zeros(3))
+    logger.close()
+    table = pathfollow.log.read(tmp_path / "channels.mcap")["/sample/channels"]
+    back = np.column_stack([table[f"currents.{k}"] for k in range(8)])
+    assert np.array_equal(back, rows)
+    assert list(np.flatnonzero(table["given_up_magnitude"])) == [5]
+
+
+@pytest.mark.parametrize("bad", [[], [0.5] * 17, [1.0, float("nan")]])
+def test_a_bad_channel_array_is_an_input_error(tmp_path: Path, bad: list[float]) -> None:
+    with pf.Logger(tmp_path / "bad.mcap") as logger:
+        with pytest.raises(InputError):
+            logger.channel_sample(0.001, (0.0, 0.0, 0.0), bad)

@@ -921,6 +921,17 @@ class Logger:
         *,
         last: bool = False,
     ) -> bool: ...
+    def channel_sample(
+        self,
+        time: float,
+        field: _Vector,
+        currents: npt.ArrayLike,
+        saturated: tuple[bool, bool, bool] | None = None,
+        truth: Pose | None = None,
+        *,
+        given_up: tuple[bool, bool] = (False, False),
+        last: bool = False,
+    ) -> bool: ...
     def reference_path(self, path: Path | npt.ArrayLike, *, time: float = 0.0) -> None: ...
     def event(self, topic: str, time: float, data: Mapping[str, Any]) -> None: ...
     def set_tap(self, on: bool) -> None: ...

@@ -274,6 +274,45 @@ impl PyLogger {
         Ok(logged)
     }
 
+    /// Offers one sample of an N-coil rig's loop at `time` (s): as `sample` on `/sample` (the
+    /// pairs' currents zero) with the rig's `currents` (A, one per channel, 1 to 16) and what
+    /// the allocation gave up (`given_up`: magnitude, gradient) on `/sample/channels` at the
+    /// same time. Every call of a log must have the same number of channels. Returns whether
+    /// the sample was logged.
+    #[pyo3(signature = (
+        time, field, currents, saturated=None, truth=None, *, given_up=(false, false), last=false
+    ))]
+    #[allow(clippy::too_many_arguments)]
+    fn channel_sample(
+        &mut self,
+        time: f64,
+        field: &Bound<'_, PyAny>,
+        currents: &Bound<'_, PyAny>,
+        saturated: Option<(bool, bool, bool)>,
+        truth: Option<&Bound<'_, PyPose>>,
+        given_up: (bool, bool),
+        last: bool,
+    ) -> PyResult<bool> {
+        let record = SampleRecord {
+            truth: truth.map(|t| log_pose(t.get())),
+            field: vector3(field, "field")?,
+            currents: Vector3::zeros(),
+            saturated: saturated.map_or([false; 3], |(x, y, z)| [x, y, z]),
+        };
+        let currents = crate::convert::floats(currents, "currents")?;
+        let given_up = pathfollow_core::coils::GivenUp {
+            magnitude: given_up.0,
+            gradient: given_up.1,
+        };
+        let time_ns = log::time_ns(time).py()?;
+        let logger = self.logger()?;
+        let logged = logger
+            .log_channel_sample(time_ns, &record, &currents, given_up, last)
+            .py()?;
+        self.samples += u64::from(logged);
+        Ok(logged)
+    }
+
     /// Logs the reference path (`/scene/reference_path`, a line strip) at `time` (s): a `Path`
     /// (sampled every 0.25 mm of arc length, 16 to 4000 points) or points (m, shape (N, 3),
     /// N >= 2). A later call replaces the drawn path from its time on.
@@ -476,13 +515,20 @@ fn channel_dict<'py>(py: Python<'py>, c: &log::ChannelInfo) -> PyResult<Bound<'p
 }
 
 /// The channels of a log: the protobuf topics every log has, then the JSON topics given
-/// (`Logger.event`'s), each a dict of `topic`, `message_encoding`, `schema_name`,
+/// (`Logger.event`'s; `/sample/channels`, an N-coil rig's protobuf channel currents, by its
+/// own schema), each a dict of `topic`, `message_encoding`, `schema_name`,
 /// `schema_encoding` and `schema` (bytes), as the file declares them.
 #[pyfunction]
 #[pyo3(signature = (json_topics=Vec::new()))]
 pub fn log_channels(py: Python<'_>, json_topics: Vec<String>) -> PyResult<Vec<Bound<'_, PyDict>>> {
     let mut channels = log::channels();
-    channels.extend(json_topics.iter().map(|t| log::json_channel(t)));
+    channels.extend(json_topics.iter().map(|t| {
+        if t == log::topics::SAMPLE_CHANNELS {
+            log::channel_samples_channel()
+        } else {
+            log::json_channel(t)
+        }
+    }));
     channels.iter().map(|c| channel_dict(py, c)).collect()
 }
 

@@ -19,7 +19,7 @@ import numpy as np
 from pathfollow._pathfollow import CoilLoop, Controller, Field, Logger, Pose
 from pathfollow.errors import DeviceError, InputError, PathEndError, PathFollowError
 from pathfollow.lab._checks import check_pose, check_run_arguments
-from pathfollow.lab._topics import CHANNELS_TOPIC, TIMING_TOPIC, WATCHDOG_TOPIC
+from pathfollow.lab._topics import TIMING_TOPIC, WATCHDOG_TOPIC
 from pathfollow.lab._watchdog import Watchdog
 from pathfollow.lab.devices import CoilDriver, PoseSource
 
@@ -208,15 +208,14 @@ class _Log:
                         given_up))
         for k, (t, b, i, s, g) in enumerate(rows):
             if t > self.last_time and t >= 0:
-                # A rig's currents go to their own channel; /sample keeps the pairs' (zero).
-                self.logger.sample(float(t), b, np.zeros(3) if rig else i,
-                                   (bool(s[0]), bool(s[1]), bool(s[2])),
-                                   last=final and k == len(rows) - 1)
+                saturated = (bool(s[0]), bool(s[1]), bool(s[2]))
+                last = final and k == len(rows) - 1
                 if rig:
-                    self.logger.event(CHANNELS_TOPIC, float(t), {
-                        "currents": [float(v) for v in i],
-                        "given_up_magnitude": bool(g[0]),
-                        "given_up_gradient": bool(g[1])})
+                    # The rig's currents on /sample/channels; /sample keeps the pairs' (zero).
+                    self.logger.channel_sample(float(t), b, i, saturated,
+                                               given_up=(bool(g[0]), bool(g[1])), last=last)
+                else:
+                    self.logger.sample(float(t), b, i, saturated, last=last)
                 self.last_time = float(t)
         self.publish()
 
@@ -347,9 +346,9 @@ def run(
     direction otherwise) at the last measured position, and ``apply`` receives one current per
     channel (shape ``(N,)``); the report's ``saturated`` counts the ticks whose field was scaled
     down and ``max_direction_error`` (rad) is the largest angle between the field allocated and
-    the one commanded. The log then has the channels' currents on ``/sample/channels`` (JSON:
-    ``currents``, ``given_up_magnitude``, ``given_up_gradient``) and zero pair currents on
-    ``/sample``.
+    the one commanded. The log then has the channels' currents on ``/sample/channels``
+    (``pathfollow.ChannelSample``: ``currents``, ``given_up_magnitude``, ``given_up_gradient``;
+    read back as columns ``currents.0`` ...) and zero pair currents on ``/sample``.
 
     A coil driver with a ``calibration`` attribute (a :class:`pathfollow.CoilCalibration`, or
     ``None``) has its currents computed from it, ``G^-1 (B - b0)``, instead of from the

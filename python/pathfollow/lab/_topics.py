@@ -4,6 +4,3 @@
 #: Topics of the lab loop's own channels in the log (JSON).
 WATCHDOG_TOPIC = "/lab/watchdog"
 TIMING_TOPIC = "/lab/timing"
-#: An N-coil rig's channel currents (A), one message per logged sample (JSON: ``currents``,
-#: ``given_up_magnitude``, ``given_up_gradient``).
-CHANNELS_TOPIC = "/sample/channels"

@@ -131,8 +131,8 @@ pub use reader::{
 };
 pub use records::{ControlRecord, Pose, RunInfo, SampleRecord};
 pub use writer::{
-    ChannelInfo, Compression, LogFile, Logger, LoggerOptions, Tapped, axis_orientation, channels,
-    json_channel, time_ns,
+    ChannelInfo, Compression, LogFile, Logger, LoggerOptions, Tapped, axis_orientation,
+    channel_samples_channel, channels, json_channel, time_ns,
 };
 
 /// Spacing (m) of the points a path is sampled at for `/scene/reference_path`: a quarter

@@ -308,6 +308,18 @@ pub fn channels() -> Vec<ChannelInfo> {
         .collect()
 }
 
+/// The channel of an N-coil rig's channel currents (`/sample/channels`,
+/// [`Logger::log_channel_sample`]), which a log has only when a rig's sample added it.
+pub fn channel_samples_channel() -> ChannelInfo {
+    ChannelInfo {
+        topic: super::topics::SAMPLE_CHANNELS.to_string(),
+        message_encoding: SCHEMA_ENCODING.to_string(),
+        schema_name: "pathfollow.ChannelSample".to_string(),
+        schema_encoding: SCHEMA_ENCODING.to_string(),
+        schema_data: descriptor::schema_data(descriptor::CHANNELS_FILE),
+    }
+}
+
 /// The channel of a JSON topic ([`Logger::log_json`]).
 pub fn json_channel(topic: &str) -> ChannelInfo {
     ChannelInfo {
