@@ -351,3 +351,40 @@ def test_serving_gives_a_web_viewer_url(run: tuple[Path, Path]) -> None:
             assert b"Rerun" in page.read()
     finally:
         recording.disconnect()
+
+
+@pytest.fixture(scope="module")
+def rig_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
+    """A short run on the eight-coil rig, one coil failed: its log and Rerun recording."""
+    folder = tmp_path_factory.mktemp("rig_viewers")
+    log = folder / "rig.mcap"
+    coils = pf.CoilSystem.eight_coil().with_channel_limit(6, 0.0)
+    pf.simulate(pf.experiments.helix().replace(coils=coils), duration=1.0, log=log,
+                progress=False)
+    rrd = folder / "rig.rrd"
+    assert viewers.to_rerun(log, rrd) is None
+    return log, rrd
+
+
+def test_a_rigs_currents_are_one_series_per_channel(rig_run: tuple[Path, Path],
+                                                    tmp_path: Path) -> None:
+    """The rig's eight channel currents, decoded by the official reader from the log, are the
+    recording's currents plot (one series per channel) and the Foxglove layout's paths."""
+    log, rrd = rig_run
+    messages = official(log)
+    logged = np.array([list(m.currents) for _, m in messages["/sample/channels"]])
+    assert logged.shape[1] == 8 and len(logged) == len(messages["/sample"]) > 50
+    assert np.all(logged[:, 6] == 0.0) and np.abs(logged).max() > 0.1
+    data = pf.log.read(log)
+    assert viewers.channel_count(data) == 8
+    samples = viewers.samples_from_log(data)
+    assert samples is not None and samples.currents.shape == logged.shape
+    np.testing.assert_array_equal(samples.currents, logged)
+    plotted = np.array([v for v in columns(rrd)[f"/{viewers.CURRENTS_PLOT}"]["Scalars:scalars"]
+                        if v])
+    np.testing.assert_array_equal(plotted, logged)
+    layout = json.loads(viewers.write_foxglove_layout(data, tmp_path / "layout.json").read_text())
+    paths = [p["value"] for p in layout["configById"]["Plot!currents"]["paths"]]
+    assert paths == [f"/sample/channels.currents[{k}]" for k in range(8)]
+    # A log of the pairs keeps the pairs' three series.
+    assert viewers.channel_count({}) == 0

@@ -286,7 +286,7 @@ class Steps:
 @dataclass
 class Samples:
     """Coil-driver samples (N rows): ``time`` (s), the field at the swimmer (T, (N, 3)) and the
-    coil currents (A, (N, 3))."""
+    coil currents (A, (N, 3) for the pairs, (N, channels) for an N-coil rig)."""
 
     time: Array
     field: Array
@@ -297,9 +297,10 @@ class Samples:
 
     @classmethod
     def single(cls, time: float, field: npt.ArrayLike, currents: npt.ArrayLike) -> Samples:
-        """One coil-driver sample: ``time`` (s), field (T), currents (A)."""
+        """One coil-driver sample: ``time`` (s), field (T), currents (A, the pairs' 3 or one per
+        channel of a rig)."""
         return cls(time=np.array([float(time)]), field=_rows(field, 3),
-                   currents=_rows(currents, 3))
+                   currents=_rows(currents).reshape(1, -1))
 
 
 def _rows(values: npt.ArrayLike, width: int | None = None) -> Array:
@@ -347,15 +348,44 @@ def steps_from_log(data: Mapping[str, Any]) -> Steps | None:
     )
 
 
+#: An N-coil rig's channel currents in a log (``pathfollow.ChannelSample``, with ``/sample``).
+CHANNELS_TOPIC = "/sample/channels"
+
+
+def channel_count(data: Mapping[str, Any]) -> int:
+    """The number of channel currents of an N-coil rig's log (``/sample/channels``), 0 for a
+    log of the three pairs."""
+    table = data.get(CHANNELS_TOPIC)
+    if table is None:
+        return 0
+    count = 0
+    while f"currents.{count}" in table:
+        count += 1
+    return count
+
+
+def _channel_currents(data: Mapping[str, Any], n: int) -> Array | None:
+    """A rig's currents (A, (n, channels)) when the log has them for every ``/sample`` row."""
+    count = channel_count(data)
+    table = data.get(CHANNELS_TOPIC)
+    if count == 0 or table is None or len(table["time"]) != n:
+        return None
+    return np.column_stack([np.asarray(table[f"currents.{k}"], dtype=np.float64)
+                            for k in range(count)])
+
+
 def samples_from_log(data: Mapping[str, Any]) -> Samples | None:
-    """The coil-driver samples of a log (None without any)."""
+    """The coil-driver samples of a log (None without any): with an N-coil rig's channel
+    currents (``/sample/channels``) in place of the pairs' when it has them."""
     c = LOG_COLUMNS
     sample = data.get(c.sample)
     if sample is None or len(sample[c.time]) == 0:
         return None
     sampled = _xyz(sample, c.sampled_field)
-    currents = _xyz(sample, c.currents)
     n = len(sample[c.time])
+    currents = _channel_currents(data, n)
+    if currents is None:
+        currents = _xyz(sample, c.currents)
     return Samples(
         time=np.asarray(sample[c.time], dtype=np.float64),
         field=sampled if sampled is not None else np.full((n, 3), np.nan),
@@ -702,10 +732,12 @@ class RerunScene:
         if len(samples) == 0:
             return
         time = _rows(samples.time)
+        # One series per pair, or per channel of a rig.
+        currents = _rows(samples.currents).reshape(len(time), -1)
         for entity, values in [(FIELD_PLOT, _rows(samples.field, 3) * 1e3),
-                               (CURRENTS_PLOT, _rows(samples.currents, 3))]:
+                               (CURRENTS_PLOT, currents)]:
             self._send(entity, time, self.rr.Scalars.columns(scalars=values).partition(
-                [3] * len(values)))
+                [values.shape[1]] * len(values)))
 
 
 def rerun_blueprint(scene: Scene | None = None) -> rrb.Blueprint:
@@ -917,12 +949,13 @@ def _plot(title: str, paths: Sequence[tuple[str, str]]) -> dict[str, Any]:
     }
 
 
-def foxglove_layout(scene: Scene | None = None) -> dict[str, Any]:
+def foxglove_layout(scene: Scene | None = None, channels: int = 0) -> dict[str, Any]:
     """A Foxglove layout (the JSON object) for a log or a live stream with this logger's
     topics: a 3D panel of ``/scene/*`` (reference path, travelled path, arrows) and the
     swimmer frames (``/measured/transform``, ``/true/transform``) and poses drawn as arrows of
     the swimmer's length, looking at the reference path; plots of the errors, the field, the
-    currents; the controller status as state transitions."""
+    currents (the pairs', or with ``channels`` > 0 one series per channel of an N-coil rig,
+    ``/sample/channels.currents[k]``); the controller status as state transitions."""
     scene = scene or Scene()
     centre, radius = scene.extent()
     length = scene.swimmer.length
@@ -992,8 +1025,10 @@ def foxglove_layout(scene: Scene | None = None) -> dict[str, Any]:
                                                          (f["theta_ie"], "theta_ie (rad)")]),
         "Plot!field": _plot("field at the swimmer (T)",
                             [(f[f"field_{k}"], f"B_{k} (T)") for k in "xyz"]),
-        "Plot!currents": _plot("coil currents (A)",
-                               [(f[f"current_{k}"], f"I_{k} (A)") for k in "xyz"]),
+        "Plot!currents": _plot(
+            "coil currents (A)",
+            [(f"{CHANNELS_TOPIC}.currents[{k}]", f"I_{k} (A)") for k in range(channels)]
+            if channels > 0 else [(f[f"current_{k}"], f"I_{k} (A)") for k in "xyz"]),
         "StateTransitions!status": {
             "paths": [{"value": f["status"], "timestampMethod": "receiveTime",
                        "label": "status"}],
@@ -1029,7 +1064,8 @@ def write_foxglove_layout(data: Mapping[str, Any], out: str | os.PathLike[str]) 
     reference path and swimmer set the camera and the scales) to ``out``."""
     target = Path(out)
     target.parent.mkdir(parents=True, exist_ok=True)
-    target.write_text(json.dumps(foxglove_layout(scene_from_log(data)), indent=2) + "\n")
+    target.write_text(json.dumps(foxglove_layout(scene_from_log(data), channel_count(data)),
+                                 indent=2) + "\n")
     return target
 
 
@@ -1094,6 +1130,7 @@ __all__ = [
     "recording_stream",
     "replay_outputs",
     "rerun_blueprint",
+    "channel_count",
     "samples_from_log",
     "scene_from_log",
     "steps_from_log",
