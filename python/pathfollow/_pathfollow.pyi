@@ -929,7 +929,7 @@ class Logger:
         saturated: tuple[bool, bool, bool] | None = None,
         truth: Pose | None = None,
         *,
-        given_up: tuple[bool, bool] = (False, False),
+        given_up: tuple[bool, bool] = ...,
         last: bool = False,
     ) -> bool: ...
     def reference_path(self, path: Path | npt.ArrayLike, *, time: float = 0.0) -> None: ...

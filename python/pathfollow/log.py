@@ -15,6 +15,10 @@ topics (see the core's ``log`` module for the full table):
   ``swimmer_true``), per control step;
 - ``/sample`` (``pathfollow.Sample``, the fast loop decimated to 100 Hz): true pose, field (T),
   coil currents (A), saturation flags;
+- ``/sample/channels`` (``pathfollow.ChannelSample``, with ``/sample``, only a run on an N-coil
+  rig): the rig's currents (A, columns ``currents.0`` ... one per channel) and what the
+  allocation gave up (``given_up_magnitude``, ``given_up_gradient``); ``/sample`` then has zero
+  pair currents;
 - ``/scene/reference_path``, ``/scene/travelled_path``, ``/scene/arrows``
   (``foxglove.SceneUpdate``).
 
