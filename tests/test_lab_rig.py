@@ -153,3 +153,23 @@ def test_a_bad_channel_array_is_an_input_error(tmp_path: Path, bad: list[float])
     with pf.Logger(tmp_path / "bad.mcap") as logger:
         with pytest.raises(InputError):
             logger.channel_sample(0.001, (0.0, 0.0, 0.0), bad)
+
+
+def test_the_live_view_streams_a_rigs_channel_currents(tmp_path: Path) -> None:
+    pytest.importorskip("foxglove")
+    from pathfollow._pathfollow import log_channels
+
+    (info,) = [c for c in log_channels(["/sample/channels"])
+               if c["topic"] == "/sample/channels"]
+    assert info["schema_name"] == "pathfollow.ChannelSample"
+    assert info["message_encoding"] == info["schema_encoding"] == "protobuf"
+    view = lab.LiveView(port=0)
+    try:
+        virtual = lab.VirtualLab(_rig_experiment(pf.CoilSystem.eight_coil()))
+        report = lab.run(lab.controller_for(virtual.experiment), virtual, virtual,
+                         duration=1.0, log=tmp_path / "live.mcap", live=view)
+    finally:
+        view.close()
+    assert report.outcome == "duration"
+    data = pathfollow.log.read(tmp_path / "live.mcap")
+    assert view.published["/sample/channels"] == data.message_counts["/sample/channels"] > 50
