@@ -1,13 +1,15 @@
 //! One tick of the lab's coil loop (`lab::tick_currents`): the held field command sampled at
 //! the tick's time, the currents through the inverse field-per-ampere matrix at the measured
 //! position, the drivers' limits. At 1 kHz the loop has 1 ms per tick; this is its compute,
-//! the rest is sleeping and the driver's I/O.
+//! the rest is sleeping and the driver's I/O. `lab/coil_tick_eight_coil` is the same tick on
+//! the eight-coil rig (`lab::tick_channels`: the field allocated over eight channels within
+//! their limits).
 use criterion::{Criterion, criterion_group, criterion_main};
 use pathfollow_core::Vector3;
-use pathfollow_core::coils::CoilSystem;
+use pathfollow_core::coils::{CoilRig, CoilSystem};
 use pathfollow_core::experiments;
 use pathfollow_core::field::{FieldCommand, RotatingBasis};
-use pathfollow_core::lab::tick_currents;
+use pathfollow_core::lab::{tick_channels, tick_currents};
 use std::hint::black_box;
 
 fn coil_tick(c: &mut Criterion) {
@@ -48,5 +50,39 @@ fn coil_tick(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, coil_tick);
+fn coil_tick_eight_coil(c: &mut Criterion) {
+    let settings = match experiments::helix() {
+        Ok(e) => e.config.controller.field,
+        Err(e) => panic!("{e}"),
+    };
+    let axis = Vector3::new(1.0, 0.2, 0.1).normalize();
+    let desired = Vector3::new(1.0, 0.25, 0.05).normalize();
+    let command = match RotatingBasis::new(&axis)
+        .and_then(|basis| FieldCommand::new(&settings, basis, &desired, 0.0, 0.04))
+    {
+        Ok(c) => c,
+        Err(e) => panic!("{e}"),
+    };
+    let rig = CoilRig::eight_coil();
+    let matrix = match rig.field_matrix(&Vector3::new(0.01, 0.0, -0.01)) {
+        Ok(m) => m,
+        Err(e) => panic!("{e}"),
+    };
+    let offset = Vector3::zeros();
+    let mut time = 0.0;
+    c.bench_function("lab/coil_tick_eight_coil", |b| {
+        b.iter(|| {
+            time += 1e-3;
+            tick_channels(
+                black_box(&command),
+                black_box(&matrix),
+                &offset,
+                rig.channels(),
+                black_box(time),
+            )
+        })
+    });
+}
+
+criterion_group!(benches, coil_tick, coil_tick_eight_coil);
 criterion_main!(benches);
