@@ -201,12 +201,21 @@ class _Log:
         (the coils' zero) is logged whatever the logger's sample period."""
         if self.logger is None:
             return
-        rows = list(zip(samples["time"], samples["field"], samples["currents"],
-                        samples["saturated"]))
-        for k, (t, b, i, s) in enumerate(rows):
+        currents = np.asarray(samples["currents"])
+        rig = currents.ndim == 2 and currents.shape[1] != 3
+        given_up = np.asarray(samples.get("given_up", np.zeros((len(currents), 2), bool)))
+        rows = list(zip(samples["time"], samples["field"], currents, samples["saturated"],
+                        given_up))
+        for k, (t, b, i, s, g) in enumerate(rows):
             if t > self.last_time and t >= 0:
-                self.logger.sample(float(t), b, i, (bool(s[0]), bool(s[1]), bool(s[2])),
-                                   last=final and k == len(rows) - 1)
+                saturated = (bool(s[0]), bool(s[1]), bool(s[2]))
+                last = final and k == len(rows) - 1
+                if rig:
+                    # The rig's currents on /sample/channels; /sample keeps the pairs' (zero).
+                    self.logger.channel_sample(float(t), b, i, saturated,
+                                               given_up=(bool(g[0]), bool(g[1])), last=last)
+                else:
+                    self.logger.sample(float(t), b, i, saturated, last=last)
                 self.last_time = float(t)
         self.publish()
 
@@ -329,6 +338,17 @@ def run(
     the GIL (a C extension that does not release it), it cannot be called at all, so the
     amplifiers keep the last currents until the GIL is free; put a hardware timeout in the
     amplifiers (as :class:`UdpCoilReceiver` has) or use a native driver when that matters.
+
+    An N-coil rig as ``coils.system`` (:meth:`pathfollow.CoilSystem.eight_coil`,
+    :meth:`pathfollow.CoilSystem.from_mpem`; a :class:`VirtualLab` of an experiment with
+    ``coils="eight_coil"``) has each tick allocate the sampled field over the rig's channels
+    within each channel's limit (least power when it is reachable, scaled down along its
+    direction otherwise) at the last measured position, and ``apply`` receives one current per
+    channel (shape ``(N,)``); the report's ``saturated`` counts the ticks whose field was scaled
+    down and ``max_direction_error`` (rad) is the largest angle between the field allocated and
+    the one commanded. The log then has the channels' currents on ``/sample/channels``
+    (``pathfollow.ChannelSample``: ``currents``, ``given_up_magnitude``, ``given_up_gradient``;
+    read back as columns ``currents.0`` ...) and zero pair currents on ``/sample``.
 
     A coil driver with a ``calibration`` attribute (a :class:`pathfollow.CoilCalibration`, or
     ``None``) has its currents computed from it, ``G^-1 (B - b0)``, instead of from the
