@@ -67,7 +67,9 @@ fn main() {
     let double_fpu = features.split(',').any(|f| f == "vfp2" || f == "fp64");
     if !double_fpu {
         if let Err(e) = soft_double(&out) {
-            println!("cargo:warning=pathfollow-firmware needs libgcc's soft double arithmetic: {e}");
+            println!(
+                "cargo:warning=pathfollow-firmware needs libgcc's soft double arithmetic: {e}"
+            );
             std::process::exit(1);
         }
         println!("cargo:rustc-link-lib=static=softdouble");

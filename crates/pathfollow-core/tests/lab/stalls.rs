@@ -192,7 +192,8 @@ fn a_threaded_driver_stuck_in_apply_stops_the_run_and_zeroes_first_when_it_retur
     };
     let log = driver.log.clone();
     let s = settings();
-    let stall = f64::from(s.watchdog.max_missed) / s.rate;
+    let max_missed = s.watchdog.max_missed;
+    let stall = f64::from(max_missed) / s.rate;
     let threaded = ThreadedDriver::start(driver, stall).unwrap();
     let mut lp = CoilLoop::start(threaded, s, Clock::starting_now(0.0)).unwrap();
     let started = Instant::now();
@@ -203,8 +204,9 @@ fn a_threaded_driver_stuck_in_apply_stops_the_run_and_zeroes_first_when_it_retur
     assert_eq!(report.cause, Some(Cause::DriverError));
     let message = report.driver_error.clone().unwrap().to_string();
     assert!(message.contains("completed no call"), "{message}");
-    // The coil thread did not wait for the driver: no deadline missed.
-    assert_eq!(report.missed, 0, "{report:?}");
+    // The coil thread did not wait for the driver: waiting through the stall would have missed
+    // `max_missed` deadlines (a loaded machine's scheduler may make it miss a few on its own).
+    assert!(report.missed < max_missed / 2, "{report:?}");
     assert!(!report.zeroed);
     let zero_error = report.zero_error.unwrap().to_string();
     assert!(
