@@ -206,7 +206,7 @@ fn a_threaded_driver_stuck_in_apply_stops_the_run_and_zeroes_first_when_it_retur
     assert!(message.contains("completed no call"), "{message}");
     // The coil thread did not wait for the driver: waiting through the stall would have missed
     // `max_missed` deadlines (a loaded machine's scheduler may make it miss a few on its own).
-    assert!(report.missed < max_missed / 2, "{report:?}");
+    assert!(report.missed < u64::from(max_missed / 2), "{report:?}");
     assert!(!report.zeroed);
     let zero_error = report.zero_error.unwrap().to_string();
     assert!(
