@@ -812,12 +812,6 @@ KNOWN_CIRCLES: set[tuple[str, str, tuple[str, ...]]] = {
     ("pathfollow-core", "control", ("control::controller", "control::domain", "control::estimators",
                                     "control::observer", "control::output", "control::recovery",
                                     "control::settings")),
-    # `CoilSystem.command(calibration=)` takes a `CoilCalibration`, whose methods take a
-    # `CoilSystem`. To remove: the two `#[pyclass]` structs in a module below both files.
-    ("pathfollow-py", "crate", ("calibration", "physics")),
-    # `log.to_rerun` calls `viewers.to_rerun`, which reads the log with `log.read`. To remove:
-    # the reader in a module below `viewers`, `log` its facade with `to_rerun` on top.
-    ("pathfollow", "pathfollow", ("pathfollow.log", "pathfollow.viewers")),
 }
 
 

@@ -921,9 +921,9 @@ def to_rerun(
     it is readable, with the :class:`~pathfollow.errors.LogWarning` of
     :func:`pathfollow.log.read` saying where it stopped. Needs the ``rerun`` extra.
     """
-    from pathfollow import log as pflog
+    from pathfollow._log_reader import read
 
-    data = pflog.read(log)
+    data = read(log)
     if out is None and not spawn and not serve:
         out = Path(log).with_suffix(".rrd")
     return write_rerun(data, out, spawn=spawn, serve=serve, web_port=web_port)

@@ -10,9 +10,9 @@ use pathfollow_core::swimmer::Matrix3;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+use crate::coil_system::{PyCoilSystem, command_dict};
 use crate::convert::{array3, points, vector3};
 use crate::errors::IntoPyResult;
-use crate::physics::{PyCoilSystem, command_dict};
 
 fn matrix<'py>(py: Python<'py>, m: &Matrix3) -> Bound<'py, PyArray2<f64>> {
     let rows: Vec<Vec<f64>> = (0..3)

@@ -15,12 +15,12 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 use crate::calibration::{PyCoilCalibration, PyCoilCalibrationGrid};
+use crate::coil_system::PyCoilSystem;
 use crate::control::{PyController, PyPose};
 use crate::convert::{array3, vector3};
 use crate::errors::{IntoPyResult, input_error, to_py};
 use crate::field::PyField;
 use crate::network::{PyTcpCurrentSender, PyUdpCurrentSender};
-use crate::physics::PyCoilSystem;
 use crate::virtual_lab::PyVirtualLab;
 
 /// A coil driver written in Python: `apply(currents)` and `zero()` called with the GIL, from

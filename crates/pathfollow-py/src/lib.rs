@@ -14,6 +14,7 @@ mod board;
 mod calibration;
 mod chained;
 mod coil_maps;
+mod coil_system;
 mod control;
 mod convert;
 mod disturbances;
@@ -56,7 +57,7 @@ fn _pathfollow(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<field::PyField>()?;
     m.add_class::<batch::PyFieldBatch>()?;
     m.add_class::<physics::PySwimmer>()?;
-    m.add_class::<physics::PyCoilSystem>()?;
+    m.add_class::<coil_system::PyCoilSystem>()?;
     m.add_class::<calibration::PyCoilCalibration>()?;
     m.add_class::<calibration::PyCoilCalibrationGrid>()?;
     m.add_class::<physics::PyStereoCamera>()?;

@@ -14,10 +14,10 @@ use pathfollow_core::lab::{
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+use crate::coil_system::PyCoilSystem;
 use crate::control::PyPose;
 use crate::convert::vector3;
 use crate::errors::{IntoPyResult, input_error, to_py};
-use crate::physics::PyCoilSystem;
 use crate::virtual_lab::{PyVirtualLab, read_timeout};
 
 fn socket_address(address: &str, port: u16) -> PyResult<SocketAddr> {

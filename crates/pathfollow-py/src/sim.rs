@@ -26,12 +26,13 @@ use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyDict, PyList, PyTuple};
 use rayon::prelude::*;
 
+use crate::coil_system::PyCoilSystem;
 use crate::control::PyGains;
 use crate::convert::{Seed, Threads, array_n3};
 use crate::disturbances::{PyDisturbances, parse_disturbances};
 use crate::errors::{IntoPyResult, input_error, to_py};
 use crate::paths::{PathArgs, PyPath, path_object};
-use crate::physics::{PyCoilSystem, PyStereoCamera, PySwimmer};
+use crate::physics::{PyStereoCamera, PySwimmer};
 use crate::settings::{
     Keywords, Value, deprecated_estimate_slip, integral_planes_name, parse_slip,
 };

@@ -9,10 +9,11 @@ use pathfollow_core::lab::{Currents, Faults, LabCounters, VirtualLab, VirtualLab
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+use crate::coil_system::PyCoilSystem;
 use crate::control::PyPose;
 use crate::convert::{array3, floats};
 use crate::errors::{IntoPyResult, to_py};
-use crate::physics::{PyCoilSystem, PyStereoCamera};
+use crate::physics::PyStereoCamera;
 use crate::sim::PyExperiment;
 
 /// A read timeout (s, `>= 0`, capped at an hour).
