@@ -804,15 +804,7 @@ def layers_markdown() -> str:
 
 
 #: Circles not yet removed: (unit, package, members), names as the report prints them.
-KNOWN_CIRCLES: set[tuple[str, str, tuple[str, ...]]] = {
-    # `Controller` (controller.rs) names the estimators', observer's and domain's items while
-    # their files extend it with `impl Controller`; `output::Status` holds
-    # `recovery::RecoveryCause` while `recovery` builds a `StepOutput`. To remove: the state
-    # types of each part below `controller.rs`, its `impl Controller` blocks above it.
-    ("pathfollow-core", "control", ("control::controller", "control::domain", "control::estimators",
-                                    "control::observer", "control::output", "control::recovery",
-                                    "control::settings")),
-}
+KNOWN_CIRCLES: set[tuple[str, str, tuple[str, ...]]] = set()
 
 
 def key(circle: Circle) -> tuple[str, str, tuple[str, ...]]:

@@ -1,6 +1,11 @@
 //! The controller and its small `Copy` state: construction, accessors, the error state and the
 //! pure law of a given state.
 
+mod estimation;
+mod observation;
+mod projection;
+mod recovering;
+
 use crate::chained::{self, Gains, Steering};
 use crate::error::{finite, slip_angle};
 use crate::field::FieldCommand;
