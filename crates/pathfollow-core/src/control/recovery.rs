@@ -16,7 +16,7 @@ use crate::{Vector3, math};
 /// `sdot` positive, which is the way back into the domain. The law is resumed once every domain
 /// quantity is above its margin plus `reentry` (hysteresis, so the two laws do not chatter at the
 /// boundary; the slip margin, which recovery does not steer, has no hysteresis). Beyond the end of the path there is nothing to recover to: the step still returns
-/// [`Error::BeyondPathEnd`]; before the start it recovers towards the start.
+/// [`Error::BeyondPathEnd`](crate::Error::BeyondPathEnd); before the start it recovers towards the start.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Recovery {
     /// Arc length (m, `> 0`) of the carrot point ahead of the closest point.
