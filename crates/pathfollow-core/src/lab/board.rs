@@ -11,11 +11,11 @@
 //! runtime's coil command ([`coil_inverse`], [`tick_currents`]) and counts the answers that
 //! are bit-identical with it.
 
-use super::coil_loop::{coil_inverse, tick_currents};
 use super::device_error;
 use super::devices::CoilDriver;
 use super::link::{BoardSide, Numbering, Record, Worker, io_error, latest};
 use super::tcp::{BoardSink, read_packets};
+use super::tick::{coil_inverse, tick_currents};
 use super::wire::{self, Counters};
 use crate::control::{Controller, Pose};
 use crate::{Error, Vector3, experiments};

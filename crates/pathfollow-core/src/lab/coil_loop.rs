@@ -1,17 +1,20 @@
-//! The fixed-rate coil loop and its watchdog.
+//! The fixed-rate coil loop: its thread, its samples and its report (the watchdog is in
+//! `watchdog`, the settings in `loop_settings`, one tick's arithmetic in `tick`).
 
 use super::clock::Clock;
 use super::device_error;
 use super::devices::{CoilDriver, Currents};
-use super::realtime::{self, Granted, Realtime, Sleeper};
+use super::realtime::{self, Granted, Sleeper};
 use super::timing::{Ring, Samples, TimingSummary};
 use crate::coils::rig::MAX_CHANNELS;
 use crate::coils::{
-    ActuationMatrix, Allocation, CalibrationGrid, Channel, CoilCalibration, CoilSystem,
-    DriverLimits, GivenUp, GradientDemand, RigModel, allocation::allocate_valid,
+    ActuationMatrix, CalibrationGrid, Channel, CoilCalibration, CoilSystem, DriverLimits, GivenUp,
+    RigModel,
 };
-use crate::error::{non_negative, positive};
 use crate::field::FieldCommand;
+use crate::lab::loop_settings::LoopSettings;
+use crate::lab::tick::{coil_inverse, rig_matrix, slew_limits, tick_channels, tick_currents};
+use crate::lab::watchdog::{Action, Cause, Event, Watchdog};
 use crate::swimmer::Matrix3;
 use crate::{Error, Vector3, math};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -19,296 +22,6 @@ use std::sync::{Arc, Mutex, MutexGuard, TryLockError};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 use std::vec::Vec;
-
-/// Why the watchdog zeroed the field.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Cause {
-    /// No valid pose for [`Watchdog::pose_timeout`]: the field ramps to zero and comes back
-    /// with the next valid pose.
-    PoseTimeout,
-    /// No valid pose for [`Watchdog::lost_after`]: the run stops.
-    Lost,
-    /// The controller failed [`Watchdog::max_failures`] times in a row (reported by the
-    /// caller): the run stops.
-    ControllerFailures,
-    /// An exception in the user's code (reported by the caller): the run stops.
-    Exception,
-    /// Ctrl-C or SIGTERM (reported by the caller): the run stops.
-    Signal,
-    /// The coil loop fell [`Watchdog::max_missed`] periods behind its schedule (late ticks in
-    /// a row, or one stall of the driver or the thread): the run stops, zeroed at once.
-    DeadlineMisses,
-    /// The coil driver returned an error: the run stops.
-    DriverError,
-    /// The caller stopped the loop ([`CoilLoop::stop`]): the normal end.
-    Stopped,
-}
-
-impl Cause {
-    /// Whether the run stops (every cause but [`Cause::PoseTimeout`]).
-    pub fn is_terminal(self) -> bool {
-        self != Self::PoseTimeout
-    }
-
-    /// A short snake-case name (`"pose_timeout"`, ...), as logged.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::PoseTimeout => "pose_timeout",
-            Self::Lost => "lost",
-            Self::ControllerFailures => "controller_failures",
-            Self::Exception => "exception",
-            Self::Signal => "signal",
-            Self::DeadlineMisses => "deadline_misses",
-            Self::DriverError => "driver_error",
-            Self::Stopped => "stopped",
-        }
-    }
-}
-
-/// What the watchdog did.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Action {
-    /// Started ramping the currents down.
-    Ramp,
-    /// The currents reached zero (the driver's `zero` was called).
-    Zeroed,
-    /// Valid poses came back after a [`Cause::PoseTimeout`]: the field is on again.
-    Resumed,
-}
-
-impl Action {
-    /// A short name (`"ramp"`, `"zeroed"`, `"resumed"`), as logged.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Ramp => "ramp",
-            Self::Zeroed => "zeroed",
-            Self::Resumed => "resumed",
-        }
-    }
-}
-
-/// One watchdog event.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Event {
-    /// When (s, the loop's clock).
-    pub time: f64,
-    /// Why.
-    pub cause: Cause,
-    /// What was done.
-    pub action: Action,
-    /// The largest current magnitude (A) at that moment.
-    pub current: f64,
-}
-
-/// When the watchdog zeroes the field, and how.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Watchdog {
-    /// Time (s, `> 0`) without a valid pose after which the field ramps to zero; it comes back
-    /// with the next valid pose. Default 0.08 s: two periods of a 25 Hz camera (use
-    /// [`Watchdog::for_camera_period`]).
-    pub pose_timeout: f64,
-    /// Time (s, `>= pose_timeout`) without a valid pose after which the run stops. Default 1 s.
-    pub lost_after: f64,
-    /// Consecutive failed controller steps (`>= 1`) after which the caller stops the run
-    /// (the loop itself only counts; [`Cause::ControllerFailures`]). Default 5.
-    pub max_failures: u32,
-    /// Deadlines (`>= 1`) the coil loop may miss in a row before the run stops: a tick that
-    /// starts `k` periods late misses `k` deadlines, so this bounds a single stall (of the
-    /// driver's `apply`, or of the thread) as well as a loop that cannot keep its rate. The run
-    /// then stops with [`Cause::DeadlineMisses`] and the driver is zeroed at once, without a
-    /// ramp from the stale currents. Default 50 (50 ms at 1 kHz: a scheduler hiccup passes, a
-    /// loop that cannot keep its rate does not).
-    pub max_missed: u32,
-    /// Shortest ramp (s, `>= 0`) from the currents at a trip down to zero; the ramp is longer
-    /// when a driver's slew limit `max_voltage / inductance` needs it. Default 10 ms.
-    pub ramp_time: f64,
-}
-
-impl Default for Watchdog {
-    fn default() -> Self {
-        Self::for_camera_period(0.04)
-    }
-}
-
-impl Watchdog {
-    /// The defaults for a camera of period `period` (s): `pose_timeout` two periods,
-    /// `lost_after` the larger of 1 s and 25 periods.
-    pub fn for_camera_period(period: f64) -> Self {
-        Self {
-            pose_timeout: 2.0 * period,
-            lost_after: (25.0 * period).max(1.0),
-            max_failures: 5,
-            max_missed: 50,
-            ramp_time: 0.01,
-        }
-    }
-
-    /// Checks every parameter.
-    pub fn validate(&self) -> Result<(), Error> {
-        positive("watchdog pose_timeout (s)", self.pose_timeout)?;
-        positive("watchdog lost_after (s)", self.lost_after)?;
-        if !(self.lost_after >= self.pose_timeout) {
-            return Err(Error::OutOfRange {
-                name: "watchdog lost_after (s)",
-                value: self.lost_after,
-                expected: ">= pose_timeout",
-            });
-        }
-        non_negative("watchdog ramp_time (s)", self.ramp_time)?;
-        for (name, value) in [
-            ("watchdog max_failures", self.max_failures),
-            ("watchdog max_missed", self.max_missed),
-        ] {
-            if value == 0 {
-                return Err(Error::OutOfRange {
-                    name,
-                    value: 0.0,
-                    expected: ">= 1",
-                });
-            }
-        }
-        Ok(())
-    }
-}
-
-/// Settings of a [`CoilLoop`].
-#[derive(Clone, Debug, PartialEq)]
-pub struct LoopSettings {
-    /// Coil update rate (Hz, `> 0`). Default 1000.
-    pub rate: f64,
-    /// The coils: field per ampere (for the currents) and the drivers' limits.
-    pub coils: CoilSystem,
-    /// Frequency (Hz) at which the voltage limits are evaluated: the field's rotation frequency.
-    pub frequency: f64,
-    /// The watchdog.
-    pub watchdog: Watchdog,
-    /// A fitted calibration of the coils at the workspace: when given, the currents are
-    /// `G^-1 (B - b0)` from it instead of the Biot-Savart model of `coils` at the measured
-    /// position (whose limits still apply).
-    pub calibration: Option<CoilCalibration>,
-    /// A position-dependent calibration: when given (and no `calibration`), the currents are
-    /// `G(p)^-1 (B - b0(p))` interpolated at the measured position `p`.
-    pub calibration_grid: Option<Arc<CalibrationGrid>>,
-    /// Period (s, `>= 0`) of the samples kept for the log ([`CoilLoop::drain_samples`]);
-    /// 0 keeps every tick. Default 0.01 s (the logger's sample period).
-    pub sample_period: f64,
-    /// What the coil thread asks of the OS: `SCHED_FIFO`, locked memory, the spin before each
-    /// deadline ([`Realtime::default`]); what it got is in [`LoopReport::realtime`].
-    pub realtime: Realtime,
-    /// Time (s, `> 0`) the coil thread has to end after [`CoilLoop::stop`] asks, beyond the
-    /// longest ramp its drivers' slew limits allow ([`LoopSettings::stop_bound`]); a thread
-    /// still in the driver's `apply` or `zero` then is left behind and `stop` is an error
-    /// saying that the coils may be energised. Default 1 s.
-    pub stop_timeout: f64,
-    /// An N-coil rig driven in place of the three pairs of `coils` (`None`, the default: the
-    /// pairs). Each tick then allocates the sampled field over the rig's channels within their
-    /// current limits ([`crate::coils::allocate`], free gradient, no power limit) with the
-    /// rig's field per ampere at the last measured position, hands the driver one current per
-    /// channel ([`CoilDriver::apply_channels`]) and reports what the allocation gave up
-    /// ([`CoilSample::given_up`]). The rig's channels carry no inductance or voltage: the
-    /// watchdog's ramp takes [`Watchdog::ramp_time`]. Not with a `calibration`.
-    pub rig: Option<RigModel>,
-}
-
-impl LoopSettings {
-    /// 1 kHz, the default watchdog, samples every 10 ms.
-    pub fn new(coils: CoilSystem, frequency: f64) -> Self {
-        Self {
-            rate: 1000.0,
-            coils,
-            frequency,
-            watchdog: Watchdog::default(),
-            calibration: None,
-            calibration_grid: None,
-            sample_period: 0.01,
-            realtime: Realtime::default(),
-            stop_timeout: 1.0,
-            rig: None,
-        }
-    }
-
-    /// [`LoopSettings::new`] for the N-coil rig `rig` (its channels' limits; `coils` keeps the
-    /// default pairs, unused).
-    pub fn for_rig(rig: RigModel, frequency: f64) -> Self {
-        Self {
-            rig: Some(rig),
-            ..Self::new(CoilSystem::default(), frequency)
-        }
-    }
-
-    /// The number of currents each tick hands the driver: the rig's channels, or 3.
-    pub fn channels(&self) -> usize {
-        self.rig.as_ref().map_or(3, |r| r.channels().len())
-    }
-
-    /// The longest time (s) [`CoilLoop::stop`] waits for the coil thread: the longest ramp
-    /// (`ramp_time`, or a pair's `max_current` at its slew limit `max_voltage / inductance`)
-    /// plus `stop_timeout`.
-    pub fn stop_bound(&self) -> f64 {
-        if self.rig.is_some() {
-            return self.watchdog.ramp_time + self.stop_timeout;
-        }
-        let slew = slew_limits(&self.coils);
-        let longest_ramp = (0..3)
-            .map(|k| self.coils.pairs[k].max_current / slew[k])
-            .filter(|t| t.is_finite())
-            .fold(self.watchdog.ramp_time, f64::max);
-        longest_ramp + self.stop_timeout
-    }
-
-    /// Checks every parameter.
-    pub fn validate(&self) -> Result<(), Error> {
-        positive("coil loop rate (Hz)", self.rate)?;
-        if !(self.rate <= 1e5) {
-            return Err(Error::OutOfRange {
-                name: "coil loop rate (Hz)",
-                value: self.rate,
-                expected: "<= 100 kHz",
-            });
-        }
-        self.coils.validate()?;
-        crate::error::finite("field frequency (Hz)", self.frequency)?;
-        self.watchdog.validate()?;
-        if let Some(c) = &self.calibration {
-            c.inverse_gain()?;
-        }
-        for node in self.calibration_grid.iter().flat_map(|g| &g.nodes) {
-            node.inverse_gain()?;
-        }
-        if let Some(rig) = &self.rig {
-            if self.calibration.is_some() || self.calibration_grid.is_some() {
-                return Err(Error::Conflict {
-                    setting: "a coil calibration (CoilCalibration, CoilCalibrationGrid)",
-                    reason: "is a 3x3 model of the Helmholtz pairs, not of an N-coil rig: \
-                             give the rig's own model (a fitted MPEM calibration) instead",
-                });
-            }
-            let channels = rig.channels();
-            if channels.is_empty() || channels.len() > MAX_CHANNELS {
-                return Err(Error::OutOfRange {
-                    name: "number of coil channels",
-                    value: channels.len() as f64,
-                    expected: "1 to 16",
-                });
-            }
-            for c in channels {
-                c.validate()?;
-            }
-            rig_matrix(rig, &Vector3::zeros())?;
-        }
-        non_negative("coil sample period (s)", self.sample_period)?;
-        positive("coil loop stop timeout (s)", self.stop_timeout)?;
-        non_negative("coil loop spin (s)", self.realtime.spin)?;
-        if !(self.realtime.spin < 1.0 / self.rate) {
-            return Err(Error::OutOfRange {
-                name: "coil loop spin (s)",
-                value: self.realtime.spin,
-                expected: "below the coil loop's period",
-            });
-        }
-        Ok(())
-    }
-}
 
 /// What the coil thread did at one logged tick.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -830,17 +543,6 @@ fn run<D: CoilDriver>(
     report
 }
 
-/// Per-axis slew limit (A/s): the driver's voltage over the pair's inductance.
-fn slew_limits(coils: &CoilSystem) -> [f64; 3] {
-    coils.pairs.map(|p| {
-        if p.inductance > 0.0 {
-            p.max_voltage / p.inductance
-        } else {
-            f64::INFINITY
-        }
-    })
-}
-
 /// The ramp's duration (s) from `from` (A): the longest `|I_k| / slew_k` (A/s; infinite for a
 /// channel without a slew limit), at least `minimum` (s).
 fn ramp_duration(from: &Currents, slew: &[f64; MAX_CHANNELS], minimum: f64) -> f64 {
@@ -849,21 +551,6 @@ fn ramp_duration(from: &Currents, slew: &[f64; MAX_CHANNELS], minimum: f64) -> f
         .zip(slew)
         .map(|(i, s)| math::abs(*i) / s)
         .fold(minimum, f64::max)
-}
-
-/// A rig's field-per-ampere columns (T/A) and offset field (T) at `point` (m).
-fn rig_matrix(rig: &RigModel, point: &Vector3) -> Result<(ActuationMatrix, Vector3), Error> {
-    let matrix = rig_field_matrix(rig, point)?;
-    let offset = rig.offset(point)?;
-    Ok((matrix, Vector3::new(offset[0], offset[1], offset[2])))
-}
-
-/// A rig's field-per-ampere columns (T/A) at `point` (m), without the gradient.
-pub(super) fn rig_field_matrix(rig: &RigModel, point: &Vector3) -> Result<ActuationMatrix, Error> {
-    match rig {
-        RigModel::Windings(r) => r.field_matrix(point),
-        RigModel::Multipole(m, _) => m.field_matrix(point),
-    }
 }
 
 /// What one tick asks of the coils.
@@ -1167,56 +854,6 @@ fn tick_loop<D: CoilDriver>(
             };
         }
     }
-}
-
-/// The inverse field-per-ampere matrix (A/T) of the coil model `coils` at `position` (m), the
-/// centre's when that is singular or the position not finite: the coil loop's without a
-/// fitted calibration ([`CoilLoop::command`]).
-pub fn coil_inverse(coils: &CoilSystem, position: &Vector3) -> Matrix3 {
-    coils
-        .field_per_ampere_matrix(position)
-        .ok()
-        .and_then(|m| m.try_inverse())
-        .unwrap_or_else(|| {
-            Matrix3::from_diagonal(&coils.centre_field_per_ampere().map(|k| 1.0 / k))
-        })
-}
-
-/// One tick's work: the field `command` sampled at `time` (s), turned into currents with
-/// `inverse` (A/T) after subtracting the field at zero current `offset` (T), within the
-/// drivers' `limits` (the whole current vector scaled down when one is exceeded). Pure and
-/// allocation-free; `benches/lab.rs` measures it.
-pub fn tick_currents(
-    command: &FieldCommand,
-    inverse: &Matrix3,
-    offset: &Vector3,
-    limits: &DriverLimits,
-    time: f64,
-) -> crate::coils::CoilCommand {
-    let field = command.sample(time);
-    limits.command(&field, &(inverse * (field - offset)))
-}
-
-/// One tick's work on an N-coil rig: the field `command` sampled at `time` (s), less the
-/// rig's field at zero current `offset` (T), allocated over `channels` with the rig's field
-/// per ampere `matrix` (T/A) at the target ([`crate::coils::allocate`]: least power when
-/// feasible, the field scaled down along its direction otherwise; free gradient, no power
-/// limit). Pure and allocation-free.
-pub fn tick_channels(
-    command: &FieldCommand,
-    matrix: &ActuationMatrix,
-    offset: &Vector3,
-    channels: &[Channel],
-    time: f64,
-) -> Allocation {
-    let field = command.sample(time);
-    allocate_valid(
-        matrix,
-        channels,
-        &(field - offset),
-        GradientDemand::Free,
-        f64::INFINITY,
-    )
 }
 
 fn event(time: f64, cause: Cause, action: Action, currents: &Currents) -> Event {

@@ -45,31 +45,34 @@ mod clock;
 mod coil_loop;
 mod devices;
 mod link;
+mod loop_settings;
 mod realtime;
 mod tcp;
 mod threaded;
+mod tick;
 mod timing;
 mod udp;
 mod virtual_lab;
+mod watchdog;
 /// The wire format, shared with `no_std` receivers (e.g. a coil-driver board's UART): [`crate::wire`].
 pub use crate::wire;
 
 pub use board::{BoardReport, BoardSettings, QemuBoard};
 pub use clock::Clock;
-pub use coil_loop::{
-    Action, Cause, CoilLoop, CoilSample, Event, LoopReport, LoopSettings, LoopStatus, Watchdog,
-    coil_inverse, tick_channels, tick_currents,
-};
+pub use coil_loop::{CoilLoop, CoilSample, LoopReport, LoopStatus};
 pub use devices::{CoilDriver, Currents, PoseSource, Request};
 pub use link::{CoilReceiver, session_token, unix_time};
+pub use loop_settings::LoopSettings;
 pub use realtime::{Granted, Realtime, Scheduling};
 pub use tcp::{Tcp, TcpCoilReceiver, TcpCurrentSender, TcpPoseReceiver, TcpPoseSender};
 pub use threaded::ThreadedDriver;
+pub use tick::{coil_inverse, tick_channels, tick_currents};
 pub use timing::TimingSummary;
 pub use udp::{Udp, UdpCoilReceiver, UdpCurrentSender, UdpPoseReceiver, UdpPoseSender};
 pub use virtual_lab::{
     Faults, LabCounters, VirtualCamera, VirtualCoils, VirtualLab, VirtualLabSettings,
 };
+pub use watchdog::{Action, Cause, Event, Watchdog};
 
 use crate::Error;
 

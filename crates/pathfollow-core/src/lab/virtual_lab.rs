@@ -1,9 +1,9 @@
 //! The virtual lab: the simulated swimmer, coils and stereo camera in wall-clock time.
 
 use super::clock::Clock;
-use super::coil_loop::rig_field_matrix;
 use super::device_error;
 use super::devices::{CoilDriver, Currents, PoseSource};
+use super::tick::rig_field_matrix;
 use crate::coils::{ActuationMatrix, CoilSystem, RigModel};
 use crate::control::Pose;
 use crate::error::{finite_vector, non_negative, positive, unit_vector};
