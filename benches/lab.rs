@@ -12,19 +12,24 @@ use pathfollow_core::field::{FieldCommand, RotatingBasis};
 use pathfollow_core::lab::{tick_channels, tick_currents};
 use std::hint::black_box;
 
-fn coil_tick(c: &mut Criterion) {
+/// The helix preset's rotating field turning its axis towards a nearby one: what a tick samples.
+fn rotating_command() -> FieldCommand {
     let settings = match experiments::helix() {
         Ok(e) => e.config.controller.field,
         Err(e) => panic!("{e}"),
     };
     let axis = Vector3::new(1.0, 0.2, 0.1).normalize();
     let desired = Vector3::new(1.0, 0.25, 0.05).normalize();
-    let command = match RotatingBasis::new(&axis)
+    match RotatingBasis::new(&axis)
         .and_then(|basis| FieldCommand::new(&settings, basis, &desired, 0.0, 0.04))
     {
         Ok(c) => c,
         Err(e) => panic!("{e}"),
-    };
+    }
+}
+
+fn coil_tick(c: &mut Criterion) {
+    let command = rotating_command();
     let coils = CoilSystem::default();
     let inverse = match coils.field_per_ampere_matrix(&Vector3::new(0.01, 0.0, -0.01)) {
         Ok(m) => match m.try_inverse() {
@@ -51,18 +56,7 @@ fn coil_tick(c: &mut Criterion) {
 }
 
 fn coil_tick_eight_coil(c: &mut Criterion) {
-    let settings = match experiments::helix() {
-        Ok(e) => e.config.controller.field,
-        Err(e) => panic!("{e}"),
-    };
-    let axis = Vector3::new(1.0, 0.2, 0.1).normalize();
-    let desired = Vector3::new(1.0, 0.25, 0.05).normalize();
-    let command = match RotatingBasis::new(&axis)
-        .and_then(|basis| FieldCommand::new(&settings, basis, &desired, 0.0, 0.04))
-    {
-        Ok(c) => c,
-        Err(e) => panic!("{e}"),
-    };
+    let command = rotating_command();
     let rig = CoilRig::eight_coil();
     let matrix = match rig.field_matrix(&Vector3::new(0.01, 0.0, -0.01)) {
         Ok(m) => m,

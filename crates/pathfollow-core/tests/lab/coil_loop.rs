@@ -56,14 +56,7 @@ fn pose_timeout_ramps_to_zero_within_the_slew_limits_and_resumes() {
     let clock = Clock::starting_now(0.0);
     let mut lp = CoilLoop::start(driver, settings(), clock.clone()).unwrap();
     let feed = |lp: &CoilLoop| {
-        let now = Instant::now();
-        lp.pose_arrived(now);
-        lp.command(
-            &command(clock.at(now)),
-            &Vector3::zeros(),
-            clock.at(now),
-            now,
-        );
+        super::pose_now(lp);
     };
     for _ in 0..5 {
         feed(&lp);
@@ -293,28 +286,13 @@ fn the_coil_thread_reports_its_scheduling() {
 fn closed_loop(lab: &VirtualLab, seconds: f64) -> (Controller<pathfollow_core::path::Helix>, f64) {
     let config = plain_loop_config(seconds);
     let mut controller = Controller::new(config.path, config.gains, config.controller).unwrap();
-    let mut camera = lab.camera();
-    let mut lp = CoilLoop::start(
+    let lp = CoilLoop::start(
         lab.coils(),
         LoopSettings::new(lab.coil_system(), config.controller.field.frequency),
         lab.clock().clone(),
     )
     .unwrap();
-    let mut worst: f64 = 0.0;
-    while lab.clock().now() < seconds && lp.running() {
-        let Some(pose) = camera.read(Duration::from_millis(100)).unwrap() else {
-            continue;
-        };
-        let arrival = Instant::now();
-        lp.pose_arrived(arrival);
-        let out = controller.step(&pose).unwrap();
-        lp.command(&out.field, &pose.position, pose.time, arrival);
-        if let Some(e) = out.error {
-            worst = worst.max(e.d_y.abs().max(e.d_z.abs()));
-        }
-    }
-    let report = lp.stop().unwrap();
-    assert_eq!(report.cause, Some(Cause::Stopped), "{report:?}");
+    let worst = super::follow(lab, lp, &mut controller, seconds, |_| {});
     (controller, worst)
 }
 

@@ -155,14 +155,7 @@ fn a_three_pair_driver_refuses_a_rigs_currents() {
     let clock = Clock::starting_now(0.0);
     let mut lp =
         CoilLoop::start(Pairs, rig_settings(CoilRig::eight_coil()), clock.clone()).unwrap();
-    let now = Instant::now();
-    lp.pose_arrived(now);
-    lp.command(
-        &command(clock.at(now)),
-        &Vector3::zeros(),
-        clock.at(now),
-        now,
-    );
+    super::pose_now(&lp);
     std::thread::sleep(Duration::from_millis(100));
     let report = lp.stop().unwrap();
     assert_eq!(report.cause, Some(Cause::DriverError));
@@ -179,14 +172,7 @@ fn a_fault_ramps_every_channel_to_zero_within_the_ramp_time() {
     let ramp_time = settings.watchdog.ramp_time;
     let mut lp = CoilLoop::start(driver, settings, clock.clone()).unwrap();
     for _ in 0..5 {
-        let now = Instant::now();
-        lp.pose_arrived(now);
-        lp.command(
-            &command(clock.at(now)),
-            &Vector3::zeros(),
-            clock.at(now),
-            now,
-        );
+        super::pose_now(&lp);
         std::thread::sleep(Duration::from_millis(20));
     }
     let fault = Instant::now();
@@ -269,34 +255,20 @@ fn rig_config(rig: CoilRig, seconds: f64) -> SimConfig<pathfollow_core::path::He
 fn rig_closed_loop(lab: &VirtualLab, rig: &CoilRig, seconds: f64) -> (f64, f64, Vec<f64>) {
     let config = rig_config(*rig, seconds);
     let mut controller = Controller::new(config.path, config.gains, config.controller).unwrap();
-    let mut camera = lab.camera();
-    let mut lp = CoilLoop::start(
+    let lp = CoilLoop::start(
         lab.coils(),
         LoopSettings::for_rig(lab.rig().unwrap(), config.controller.field.frequency),
         lab.clock().clone(),
     )
     .unwrap();
-    let mut worst: f64 = 0.0;
     let mut largest = vec![0.0_f64; 8];
-    while lab.clock().now() < seconds && lp.running() {
-        for s in lp.drain_samples() {
+    let worst = super::follow(lab, lp, &mut controller, seconds, |samples| {
+        for s in samples {
             for (m, i) in largest.iter_mut().zip(s.channel_currents.as_slice()) {
                 *m = m.max(i.abs());
             }
         }
-        let Some(pose) = camera.read(Duration::from_millis(100)).unwrap() else {
-            continue;
-        };
-        let arrival = Instant::now();
-        lp.pose_arrived(arrival);
-        let out = controller.step(&pose).unwrap();
-        lp.command(&out.field, &pose.position, pose.time, arrival);
-        if let Some(e) = out.error {
-            worst = worst.max(e.d_y.abs().max(e.d_z.abs()));
-        }
-    }
-    let report = lp.stop().unwrap();
-    assert_eq!(report.cause, Some(Cause::Stopped), "{report:?}");
+    });
     (controller.state().arc_length().unwrap(), worst, largest)
 }
 

@@ -7,7 +7,7 @@
 //! a scheduling margin, never how fast it happens.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use super::{MARGIN, command};
+use super::MARGIN;
 use pathfollow_core::coils::CoilSystem;
 use pathfollow_core::lab::{
     Cause, Clock, CoilDriver, CoilLoop, LoopSettings, Request, ThreadedDriver,
@@ -91,16 +91,9 @@ fn settings() -> LoopSettings {
 
 /// Feeds a fresh pose and command every 10 ms until `until`, or until the loop ends.
 fn feed(lp: &CoilLoop, until: Instant) {
-    let clock = lp.clock().clone();
+    let _clock = lp.clock().clone();
     while Instant::now() < until && lp.running() {
-        let now = Instant::now();
-        lp.pose_arrived(now);
-        lp.command(
-            &command(clock.at(now)),
-            &Vector3::zeros(),
-            clock.at(now),
-            now,
-        );
+        super::pose_now(lp);
         std::thread::sleep(Duration::from_millis(10));
     }
 }
