@@ -681,27 +681,14 @@ impl<W: Write + Seek> Logger<W> {
             given_up_magnitude: given_up.magnitude,
             given_up_gradient: given_up.gradient,
         };
-        self.buffer.clear();
-        prost::Message::encode(&message, &mut self.buffer)
-            .map_err(|e| log_error("cannot encode a message", e))?;
-        let header = MessageHeader {
-            channel_id: channel,
+        self.write_message(
+            channel,
             sequence,
-            log_time: time_ns,
-            publish_time: time_ns,
-        };
-        let writer = self.writer.as_mut().ok_or_else(finished)?;
-        writer
-            .write_to_known_channel(&header, &self.buffer)
-            .map_err(|e| log_error("cannot write to /sample/channels", e))?;
+            super::topics::SAMPLE_CHANNELS,
+            time_ns,
+            &message,
+        )?;
         self.channel_samples = Some((channel, sequence.wrapping_add(1), currents.len()));
-        if let Some(tap) = &mut self.tap {
-            tap.push(Tapped {
-                topic: super::topics::SAMPLE_CHANNELS.to_string(),
-                log_time: time_ns,
-                data: self.buffer.clone(),
-            });
-        }
         Ok(true)
     }
 
@@ -885,25 +872,40 @@ impl<W: Write + Seek> Logger<W> {
         time_ns: u64,
         message: &impl prost::Message,
     ) -> Result<(), Error> {
+        let index = topic as usize;
+        let (channel, sequence) = (self.channels[index], self.sequences[index]);
+        self.write_message(channel, sequence, topic.name(), time_ns, message)?;
+        self.sequences[index] = sequence.wrapping_add(1);
+        Ok(())
+    }
+
+    /// Encodes `message` and writes it on the channel `channel` (of `topic`) as its `sequence`th
+    /// message at `time_ns` (ns), a copy to the tap.
+    fn write_message(
+        &mut self,
+        channel: u16,
+        sequence: u32,
+        topic: &str,
+        time_ns: u64,
+        message: &impl prost::Message,
+    ) -> Result<(), Error> {
         self.buffer.clear();
         message
             .encode(&mut self.buffer)
             .map_err(|e| log_error("cannot encode a message", e))?;
-        let index = topic as usize;
         let header = MessageHeader {
-            channel_id: self.channels[index],
-            sequence: self.sequences[index],
+            channel_id: channel,
+            sequence,
             log_time: time_ns,
             publish_time: time_ns,
         };
         let writer = self.writer.as_mut().ok_or_else(finished)?;
         writer
             .write_to_known_channel(&header, &self.buffer)
-            .map_err(|e| log_error(&format!("cannot write to {}", topic.name()), e))?;
-        self.sequences[index] = self.sequences[index].wrapping_add(1);
+            .map_err(|e| log_error(&format!("cannot write to {topic}"), e))?;
         if let Some(tap) = &mut self.tap {
             tap.push(Tapped {
-                topic: topic.name().to_string(),
+                topic: topic.to_string(),
                 log_time: time_ns,
                 data: self.buffer.clone(),
             });
