@@ -142,8 +142,9 @@ def test_to_mpem_is_read_back_exactly(tmp_path: Path, known: pf.CoilSystem) -> N
     assert back == fitted
     np.testing.assert_array_equal(back.actuation_matrix([0.01, 0.0, -0.02]),
                                   fitted.actuation_matrix([0.01, 0.0, -0.02]))
-    with pytest.raises(InputError, match="to_mpem writes a multipole model"):
+    with pytest.raises(InputError, match="to_mpem writes a multipole model") as refused:
         rig.to_mpem(tmp_path / "rig.yaml")
+    assert "fit its maps first" in str(refused.value)
 
 
 def test_every_coil_system_pickles(known: pf.CoilSystem) -> None:

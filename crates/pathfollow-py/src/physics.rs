@@ -1255,7 +1255,8 @@ impl PyCoilSystem {
             return Err(input_error(
                 "coil system",
                 format!(
-                    "to_mpem writes a multipole model; this CoilSystem is '{}': fit its maps                      first (CoilSystem.from_maps or fit_maps of to_maps' output)",
+                    "to_mpem writes a multipole model; this CoilSystem is '{}': fit its maps \
+                     first (CoilSystem.from_maps or fit_maps of to_maps' output)",
                     self.kind()
                 ),
             ));
